@@ -1,0 +1,372 @@
+/// Streaming planner: ring of waypoints, synchronisation of the joints,
+/// and the per-tick evaluation. Rules (R1)-(R6) are stated in planner.h.
+#include "parablend/planner.h"
+#include "parablend/via.h"
+
+/// (R4) bounded search for a common duration every joint can fit.
+#define PB_MAX_EXTEND 64
+
+static int finite_real(pb_real_t x) { return x == x && PB_FABS(x) <= PB_R(1e30); }
+
+void pb_config_default(pb_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        cfg->vmax_deg_s[j] = PB_R(10.0);
+        cfg->amax_deg_s2[j] = PB_R(20.0);
+        cfg->jmax_deg_s3[j] = PB_R(0.0);
+    }
+    cfg->ratio = PB_R(0.8);
+    cfg->rate_hz = 1000u;
+    cfg->min_ramp_ticks = 4u;
+}
+
+int pb_config_check(const pb_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return PB_ERR_ARG;
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t v = cfg->vmax_deg_s[j];
+        const pb_real_t a = cfg->amax_deg_s2[j];
+        const pb_real_t jm = cfg->jmax_deg_s3[j];
+        if (!finite_real(v) || !(v > PB_R(0.0)) || v > PB_R(1e5)) {
+            return PB_ERR_CONFIG;
+        }
+        if (!finite_real(a) || !(a > PB_R(0.0)) || a > PB_R(1e7)) {
+            return PB_ERR_CONFIG;
+        }
+        if (!finite_real(jm) || jm < PB_R(0.0)) {
+            return PB_ERR_CONFIG;
+        }
+    }
+    if (!finite_real(cfg->ratio) || cfg->ratio < PB_R(0.0) || cfg->ratio > PB_R(0.99)) {
+        return PB_ERR_CONFIG;
+    }
+    if (cfg->rate_hz < 50u || cfg->rate_hz > 20000u || cfg->min_ramp_ticks > 1000u) {
+        return PB_ERR_CONFIG;
+    }
+    return PB_OK;
+}
+
+int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_JOINTS])
+{
+    if (p == NULL || cfg == NULL || q0_deg == NULL) {
+        return PB_ERR_ARG;
+    }
+    const int rc = pb_config_check(cfg);
+    if (rc != PB_OK) {
+        return rc;
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        if (!finite_real(q0_deg[j]) || PB_FABS(q0_deg[j]) > PB_Q_MAX_DEG) {
+            return PB_ERR_ARG;
+        }
+    }
+    p->cfg = *cfg;
+    p->dt_s = PB_R(1.0) / (pb_real_t)cfg->rate_hz;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        pb_trans_law_init(&p->law[j], cfg->amax_deg_s2[j], cfg->jmax_deg_s3[j], cfg->ratio,
+                          p->dt_s, cfg->min_ramp_ticks);
+        p->plan_q_deg[j] = q0_deg[j];
+        p->plan_v_deg_s[j] = PB_R(0.0);
+        p->pos_deg[j] = q0_deg[j];
+    }
+    p->head = 0u;
+    p->count = 0u;
+    p->planned = 0u;
+    p->tick = 0u;
+    p->seg_tick = 0u;
+    p->active = 0u;
+    p->ended = 0u;
+    return PB_OK;
+}
+
+static pb_slot_t *slot_at(pb_planner_t *p, uint32_t i)
+{
+    return &p->ring[(p->head + i) % (uint32_t)PB_RING_CAP];
+}
+
+/// Target cruise speed of a segment for joint j: the waypoint's speed, never above vmax.
+static pb_real_t target_speed(const pb_planner_t *p, int j, pb_real_t speed)
+{
+    const pb_real_t vmax = p->cfg.vmax_deg_s[j];
+    return (speed > PB_R(0.0) && speed < vmax) ? speed : vmax;
+}
+
+static pb_real_t sign_of(pb_real_t x)
+{
+    return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
+}
+
+/// (R3) ticks for a duration: rounded up, with 1e-9 tick of slack so that a
+/// duration that is a whole number of ticks is not pushed to the next one.
+static pb_real_t ticks_for(const pb_planner_t *p, pb_real_t dur_s)
+{
+    pb_real_t n = PB_CEIL(dur_s * (pb_real_t)p->cfg.rate_hz - PB_R(1e-9));
+    return n < PB_R(1.0) ? PB_R(1.0) : n;
+}
+
+/// Lower bound of the next segment's duration (for V4): joints that must
+/// start it from rest need at least their own shortest time; the others at
+/// least distance / vmax.
+static pb_real_t next_lower_bound(const pb_planner_t *p, const pb_slot_t *sl, const pb_slot_t *nx)
+{
+    pb_real_t t = PB_R(0.0);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t d = sl->q_deg[j] - p->plan_q_deg[j];
+        const pb_real_t dn = nx->q_deg[j] - sl->q_deg[j];
+        const pb_real_t sn = PB_FABS(dn);
+        pb_real_t lj;
+        if (sign_of(d) * sign_of(dn) > PB_R(0.0)) {
+            lj = sn / p->cfg.vmax_deg_s[j];
+        } else {
+            const pb_real_t capn = target_speed(p, j, nx->speed_deg_s);
+            const pb_real_t ue = pb_via_reach(&p->law[j], PB_R(0.0), sn, capn);
+            lj = pb_seg_min_time(&p->law[j], PB_R(0.0), ue, sn, capn, NULL);
+        }
+        if (lj > t) {
+            t = lj;
+        }
+    }
+    return (t > PB_R(0.0)) ? ticks_for(p, t) * p->dt_s : PB_R(0.0);
+}
+
+/// (R4) fit joint j to dur; lowers its end speed if it would arrive too fast.
+static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
+                     pb_real_t dur, pb_real_t cap, pb_seg_t *seg)
+{
+    const int r = pb_seg_fit(law, us, ue, s, dur, cap, seg);
+    if (r != PB_FIT_TOO_FAST || ue <= PB_R(0.0)) {
+        return r;
+    }
+    pb_seg_t trial;
+    int found = 0;
+    const int r0 = pb_seg_fit(law, us, PB_R(0.0), s, dur, cap, &trial);
+    if (r0 == PB_FIT_TOO_FAST) {
+        return r0;
+    }
+    if (r0 == PB_FIT_OK) {
+        *seg = trial;
+        found = 1;
+    }
+    pb_real_t lo = PB_R(0.0);
+    pb_real_t hi = ue;
+    for (int i = 0; i < PB_BISECT_STEPS; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        const int rm = pb_seg_fit(law, us, mid, s, dur, cap, &trial);
+        if (rm == PB_FIT_TOO_FAST) {
+            hi = mid;
+        } else {
+            lo = mid;
+            if (rm == PB_FIT_OK) {
+                *seg = trial;
+                found = 1;
+            }
+        }
+    }
+    return found ? PB_FIT_OK : PB_FIT_TOO_SLOW;
+}
+
+/// Plans the segment ending on slot i (R1-R4). Commits nothing on error.
+static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
+{
+    pb_slot_t *sl = slot_at(p, i);
+    const pb_slot_t *nx = have_next ? slot_at(p, i + 1u) : NULL;
+    pb_real_t s[PB_JOINTS], sg[PB_JOINTS], us[PB_JOINTS], ue[PB_JOINTS], cap[PB_JOINTS];
+    pb_seg_t seg[PB_JOINTS];
+    const pb_real_t t_next = (nx != NULL) ? next_lower_bound(p, sl, nx) : PB_R(0.0);
+    pb_real_t longest = PB_R(0.0);
+
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t d = sl->q_deg[j] - p->plan_q_deg[j];
+        sg[j] = sign_of(d);
+        s[j] = PB_FABS(d);
+        us[j] = PB_FABS(p->plan_v_deg_s[j]);
+        cap[j] = target_speed(p, j, sl->speed_deg_s);
+        ue[j] = PB_R(0.0);
+        if (nx != NULL) {
+            const pb_real_t dn = nx->q_deg[j] - sl->q_deg[j];
+            if (sg[j] != PB_R(0.0) && sg[j] == sign_of(dn)) {
+                pb_via_in_t in;
+                in.u_prev_deg_s = us[j];
+                in.s_deg = s[j];
+                in.s_next_deg = PB_FABS(dn);
+                in.cap_deg_s = cap[j];
+                in.cap_next_deg_s = target_speed(p, j, nx->speed_deg_s);
+                in.t_next_s = t_next;
+                ue[j] = pb_via_speed(&p->law[j], &in);
+            }
+        }
+        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], cap[j], NULL);
+        if (t < PB_R(0.0)) {
+#ifdef PB_DEBUG
+            DBG("tmin<0 j%d us %.17g ue %.17g s %.17g cap %.17g\n", j, (double)us[j], (double)ue[j], (double)s[j], (double)cap[j]);
+#endif
+            return PB_ERR_INTERNAL;
+        }
+        if (t > longest) {
+            longest = t;
+        }
+    }
+
+    pb_real_t n = ticks_for(p, longest);
+    int ok = 0;
+    for (int attempt = 0; attempt < PB_MAX_EXTEND && !ok; attempt++) {
+        if (n > PB_R(2147483647.0)) {
+            return PB_ERR_RANGE;
+        }
+        const pb_real_t dur = n * p->dt_s;
+        ok = 1;
+        for (int j = 0; j < PB_JOINTS && ok; j++) {
+            if (s[j] <= PB_R(0.0)) {
+                pb_seg_hold(&seg[j]);
+            } else if (fit_joint(&p->law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]) !=
+                       PB_FIT_OK) {
+#ifdef PB_DEBUG
+                DBG("fit fail F %g am %g K %g r %g j%d n %g us %.17g ue %.17g s %.17g cap %.17g r=%d\n", (double)p->law[j].floor_s, (double)p->law[j].amean_deg_s2, (double)p->law[j].jerk_k_s2, (double)p->law[j].ratio, j, (double)n, (double)us[j], (double)ue[j], (double)s[j], (double)cap[j], pb_seg_fit(&p->law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]));
+#endif
+                ok = 0;
+            }
+        }
+        if (!ok) {
+            const pb_real_t grow = PB_CEIL(n / PB_R(16.0));
+            n += grow;
+        }
+    }
+    if (!ok) {
+        return PB_ERR_INTERNAL;
+    }
+
+    sl->n_ticks = (uint32_t)n;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        seg[j].sign = sg[j];
+        pb_seg_set_ticks(&seg[j], p->dt_s);
+        sl->seg[j] = seg[j];
+        sl->q0_deg[j] = p->plan_q_deg[j];
+        p->plan_q_deg[j] = sl->q_deg[j];
+        p->plan_v_deg_s[j] = sg[j] * seg[j].ue_deg_s;
+    }
+    return PB_OK;
+}
+
+/// Plans every segment whose lookahead is known (R1).
+static int plan_ahead(pb_planner_t *p)
+{
+    while (p->planned < p->count) {
+        const int have_next = (p->planned + 1u) < p->count;
+        if (!have_next && !p->ended) {
+            break;
+        }
+        const int rc = plan_slot(p, p->planned, have_next);
+        if (rc != PB_OK) {
+            return rc;
+        }
+        p->planned++;
+    }
+    return PB_OK;
+}
+
+int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
+{
+    if (p == NULL || wp == NULL) {
+        return PB_ERR_ARG;
+    }
+    if (p->ended) {
+        return PB_ERR_STATE;
+    }
+    if (p->count >= (uint32_t)PB_RING_CAP) {
+        return PB_ERR_FULL;
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        if (!finite_real(wp->q_deg[j]) || PB_FABS(wp->q_deg[j]) > PB_Q_MAX_DEG) {
+            return PB_ERR_ARG;
+        }
+    }
+    if (!finite_real(wp->speed_deg_s) || wp->speed_deg_s < PB_R(0.0)) {
+        return PB_ERR_ARG;
+    }
+    pb_slot_t *sl = slot_at(p, p->count);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        sl->q_deg[j] = wp->q_deg[j];
+    }
+    sl->speed_deg_s = wp->speed_deg_s;
+    p->count++;
+    const int rc = plan_ahead(p);
+    if (rc != PB_OK) {
+        p->count--; /* plan_slot commits nothing on error */
+    }
+    return rc;
+}
+
+int pb_end_stream(pb_planner_t *p)
+{
+    if (p == NULL) {
+        return PB_ERR_ARG;
+    }
+    p->ended = 1u;
+    return plan_ahead(p);
+}
+
+uint32_t pb_free_slots(const pb_planner_t *p)
+{
+    return (p == NULL) ? 0u : (uint32_t)PB_RING_CAP - p->count;
+}
+
+int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
+{
+    if (p == NULL || out == NULL) {
+        return PB_ERR_ARG;
+    }
+    if (!p->active && p->count > 0u) {
+        if (p->planned == 0u) {
+            /* (R5) starved: the next waypoint is not known, stop on this one. */
+            const int rc = plan_slot(p, 0u, 0);
+            if (rc != PB_OK) {
+                return rc;
+            }
+            p->planned = 1u;
+        }
+        p->active = 1u;
+        p->seg_tick = 0u;
+    }
+    p->tick++;
+    out->tick = p->tick;
+    if (!p->active) {
+        for (int j = 0; j < PB_JOINTS; j++) {
+            out->q_deg[j] = p->pos_deg[j];
+            out->v_deg_s[j] = PB_R(0.0);
+            out->a_deg_s2[j] = PB_R(0.0);
+        }
+        return p->ended ? PB_FINISHED : PB_STARVED;
+    }
+    const pb_slot_t *sl = slot_at(p, 0u);
+    p->seg_tick++;
+    if (p->seg_tick >= sl->n_ticks) {
+        /* (R3) the last tick of a segment is the waypoint itself. */
+        for (int j = 0; j < PB_JOINTS; j++) {
+            out->q_deg[j] = sl->q_deg[j];
+            out->v_deg_s[j] = sl->seg[j].sign * sl->seg[j].ue_deg_s;
+            out->a_deg_s2[j] = PB_R(0.0);
+            p->pos_deg[j] = sl->q_deg[j];
+        }
+        p->head = (p->head + 1u) % (uint32_t)PB_RING_CAP;
+        p->count--;
+        p->planned--;
+        p->active = 0u;
+        if (p->count > 0u) {
+            return PB_RUNNING;
+        }
+        return p->ended ? PB_FINISHED : PB_STARVED;
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_kin_t k = pb_seg_eval_tick(&sl->seg[j], p->cfg.ratio, p->seg_tick, p->dt_s);
+        out->q_deg[j] = sl->q0_deg[j] + k.s_deg;
+        out->v_deg_s[j] = k.v_deg_s;
+        out->a_deg_s2[j] = k.a_deg_s2;
+        p->pos_deg[j] = out->q_deg[j];
+    }
+    return PB_RUNNING;
+}

@@ -1,0 +1,392 @@
+/// One joint over one segment: shortest time, refit to a common duration,
+/// evaluation. The profile families are drawn in segment.h; the rules they
+/// follow are numbered in docs/algorithm.md (section "Segment").
+///
+/// Two functions of the cruise speed c carry everything (for a duration T):
+///   g(c) = Tmin(c - us) + Tmin(c - ue)                    time the transitions take
+///   d(c) = c T - Tmin(c-us) (c-us)/2 - Tmin(c-ue) (c-ue)/2  distance covered (P2)
+/// Where g(c) <= T the cruise is tc = T - g(c) >= 0 and d'(c) >= tc >= 0, so
+/// on a feasible range d grows with c and bisection finds the unique c with
+/// d(c) = s. g falls for c below both ends and rises above both, so the
+/// feasible dips and humps are intervals whose ends bisection finds too.
+/// Between the ends the shortest transitions may leave no room for a blend
+/// (each lasts at least the ramp floor); the split profile covers that range
+/// with one transition.
+#include "parablend/segment.h"
+
+static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
+static pb_real_t maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
+
+/// d(c) for duration dur; *g receives g(c).
+static pb_real_t c_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t c,
+                        pb_real_t dur, pb_real_t *g)
+{
+    const pb_real_t t1 = pb_trans_time(law, c - us);
+    const pb_real_t t2 = pb_trans_time(law, c - ue);
+    *g = t1 + t2;
+    return c * dur - PB_R(0.5) * t1 * (c - us) - PB_R(0.5) * t2 * (c - ue);
+}
+
+/// Distance of the two shortest transitions us -> c -> ue alone (tc = 0).
+static pb_real_t hump_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t c)
+{
+    return pb_trans_dist(law, us, c) + pb_trans_dist(law, c, ue);
+}
+
+/// g just beside min(us,ue) or max(us,ue): the transition that vanishes there
+/// still lasts the ramp floor for any c != us, ue.
+static pb_real_t g_beside_end(const pb_trans_law_t *law, pb_real_t m, pb_real_t big)
+{
+    return (big > m) ? pb_trans_time(law, big - m) + law->floor_s : PB_R(2.0) * law->floor_s;
+}
+
+static int fits_in(pb_real_t g, pb_real_t dur) { return g <= dur * (PB_R(1.0) + PB_EPS); }
+
+static void finish(pb_seg_t *seg, pb_real_t us, pb_real_t c, pb_real_t ue, pb_real_t ta,
+                   pb_real_t t1, pb_real_t tc, pb_real_t t2)
+{
+    seg->sign = PB_R(1.0);
+    seg->us_deg_s = us;
+    seg->c_deg_s = c;
+    seg->ue_deg_s = ue;
+    seg->ta_s = ta;
+    seg->t1_s = t1;
+    seg->tc_s = tc < PB_R(0.0) ? PB_R(0.0) : tc;
+    seg->t2_s = t2;
+    seg->b1_s = ta;
+    seg->b2_s = ta + t1;
+    seg->b3_s = seg->b2_s + seg->tc_s;
+    seg->s1_deg = us * ta;
+    seg->s2_deg = seg->s1_deg + PB_R(0.5) * t1 * (us + c);
+    seg->s3_deg = seg->s2_deg + c * seg->tc_s;
+}
+
+/// A c profile filling exactly dur.
+static void finish_c(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t us, pb_real_t c,
+                     pb_real_t ue, pb_real_t dur)
+{
+    const pb_real_t t1 = pb_trans_time(law, c - us);
+    const pb_real_t t2 = pb_trans_time(law, c - ue);
+    finish(seg, us, c, ue, PB_R(0.0), t1, dur - t1 - t2, t2);
+}
+
+void pb_seg_hold(pb_seg_t *seg)
+{
+    finish(seg, PB_R(0.0), PB_R(0.0), PB_R(0.0), PB_R(0.0), PB_R(0.0), PB_R(0.0), PB_R(0.0));
+    seg->sign = PB_R(0.0);
+}
+
+/// Split profile: cruise at us, one transition, cruise at ue; covers s in dur.
+static void finish_split(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t us, pb_real_t ue,
+                         pb_real_t s, pb_real_t dur)
+{
+    const pb_real_t tse = pb_trans_time(law, ue - us);
+    const pb_real_t rest = maxr(dur - tse, PB_R(0.0));
+    pb_real_t ta;
+    if (us == ue) {
+        ta = rest;
+    } else {
+        /* s = us ta + ue (rest - ta) + tse (us + ue)/2 */
+        ta = (s - PB_R(0.5) * tse * (us + ue) - ue * rest) / (us - ue);
+        ta = minr(maxr(ta, PB_R(0.0)), rest);
+    }
+    finish(seg, us, ue, ue, ta, tse, rest - ta, PB_R(0.0));
+}
+
+pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
+                          pb_real_t ccap, pb_seg_t *seg)
+{
+    pb_seg_t tmp;
+    if (seg == NULL) {
+        seg = &tmp;
+    }
+    if (s_deg <= PB_R(0.0)) {
+        pb_seg_hold(seg);
+        return PB_R(0.0);
+    }
+    const pb_real_t m = minr(us, ue);
+    const pb_real_t big = maxr(us, ue);
+    if (ccap > PB_R(0.0)) {
+        /* Rule S1: cruise at the segment's target speed if the transitions fit. */
+        const pb_real_t t1 = pb_trans_time(law, ccap - us);
+        const pb_real_t t2 = pb_trans_time(law, ccap - ue);
+        const pb_real_t dtr = hump_dist(law, us, ue, ccap);
+        if (dtr <= s_deg) {
+            const pb_real_t tc = (s_deg - dtr) / ccap;
+            finish(seg, us, ccap, ue, PB_R(0.0), t1, tc, t2);
+            return t1 + tc + t2;
+        }
+        if (ccap > big) {
+            /* Rule S2: a hump below the target speed, no cruise (triangular
+             * velocity), if the ramp floor leaves room for both transitions. */
+            const pb_real_t hplus = (big > m)
+                                        ? pb_trans_dist(law, m, big) + law->floor_s * big
+                                        : PB_R(2.0) * law->floor_s * big;
+            if (s_deg >= hplus) {
+                pb_real_t lo = big;
+                pb_real_t hi = ccap;
+                for (int i = 0; i < PB_BISECT_STEPS; i++) {
+                    const pb_real_t mid = PB_R(0.5) * (lo + hi);
+                    if (hump_dist(law, us, ue, mid) <= s_deg) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                const pb_real_t c = lo;
+                const pb_real_t h = hump_dist(law, us, ue, c);
+                const pb_real_t tc = (c > PB_R(0.0)) ? (s_deg - h) / c : PB_R(0.0);
+                const pb_real_t u1 = pb_trans_time(law, c - us);
+                const pb_real_t u2 = pb_trans_time(law, c - ue);
+                finish(seg, us, c, ue, PB_R(0.0), u1, tc, u2);
+                return u1 + seg->tc_s + u2;
+            }
+        }
+    }
+    /* Rule S3: one transition and a cruise at the faster end (the target
+     * speed yields when the boundary speeds leave no room to reach it). */
+    if (big <= PB_R(0.0)) {
+        return PB_R(-1.0);
+    }
+    const pb_real_t tse = pb_trans_time(law, big - m);
+    const pb_real_t single = PB_R(0.5) * tse * (big + m);
+    if (single > s_deg * (PB_R(1.0) + PB_EPS) + PB_EPS) {
+        return PB_R(-1.0); /* the speeds given cannot be joined within s */
+    }
+    const pb_real_t tcr = maxr(s_deg - single, PB_R(0.0)) / big;
+    if (us >= ue) {
+        finish(seg, us, ue, ue, tcr, tse, PB_R(0.0), PB_R(0.0));
+    } else {
+        finish(seg, us, ue, ue, PB_R(0.0), tse, tcr, PB_R(0.0));
+    }
+    return tse + tcr;
+}
+
+/// Bisection for d(c) = s on [lo, hi] where d(lo) <= s <= d(hi); returns lo's side.
+static pb_real_t solve_c(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
+                         pb_real_t dur, pb_real_t lo, pb_real_t hi)
+{
+    for (int i = 0; i < PB_BISECT_STEPS; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        pb_real_t g;
+        if (c_dist(law, us, ue, mid, dur, &g) <= s) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+/// Lowest feasible c of the dip: g falls with c below min(us,ue); g(m-) <= dur.
+static pb_real_t dip_low_end(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t m,
+                             pb_real_t dur)
+{
+    pb_real_t g;
+    (void)c_dist(law, us, ue, PB_R(0.0), dur, &g);
+    if (fits_in(g, dur)) {
+        return PB_R(0.0);
+    }
+    pb_real_t lo = PB_R(0.0); /* infeasible */
+    pb_real_t hi = m;         /* feasible in the limit */
+    for (int i = 0; i < PB_BISECT_STEPS; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        (void)c_dist(law, us, ue, mid, dur, &g);
+        if (fits_in(g, dur)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return hi;
+}
+
+/// Highest feasible c of the hump up to top: g rises with c above max(us,ue).
+static pb_real_t hump_high_end(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
+                               pb_real_t big, pb_real_t top, pb_real_t dur)
+{
+    pb_real_t g;
+    (void)c_dist(law, us, ue, top, dur, &g);
+    if (fits_in(g, dur)) {
+        return top;
+    }
+    pb_real_t lo = big; /* feasible in the limit */
+    pb_real_t hi = top; /* infeasible */
+    for (int i = 0; i < PB_BISECT_STEPS; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        (void)c_dist(law, us, ue, mid, dur, &g);
+        if (fits_in(g, dur)) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
+               pb_real_t dur_s, pb_real_t ccap, pb_seg_t *seg)
+{
+    if (s_deg <= PB_R(0.0)) {
+        pb_seg_hold(seg);
+        return (us == PB_R(0.0) && ue == PB_R(0.0)) ? PB_FIT_OK : PB_FIT_TOO_FAST;
+    }
+    const pb_real_t m = minr(us, ue);
+    const pb_real_t big = maxr(us, ue);
+    const pb_real_t tse = pb_trans_time(law, big - m);
+    const pb_real_t tol = PB_EPS * (PB_R(1.0) + s_deg);
+    if (!fits_in(tse, dur_s)) {
+        return PB_FIT_TOO_SLOW; /* not even time to change from us to ue */
+    }
+    /* Distances of the split profile's two ends: all spare time at m, or at big. */
+    const pb_real_t d_m = m * dur_s + PB_R(0.5) * tse * (big - m);
+    const pb_real_t d_big = big * dur_s - PB_R(0.5) * tse * (big - m);
+    const int has_dip = (m > PB_R(0.0)) && fits_in(g_beside_end(law, m, big), dur_s);
+    pb_real_t g;
+    pb_real_t top = ccap;
+    pb_real_t c_lo = m;
+    if (has_dip) {
+        c_lo = dip_low_end(law, us, ue, m, dur_s);
+    }
+    if (top < m) {
+        /* Both ends faster than the target speed: dip no lower than allowed,
+         * and no deeper than the target (it yields to m when even that fails). */
+        (void)c_dist(law, us, ue, top, dur_s, &g);
+        if (!(has_dip && fits_in(g, dur_s) && top >= c_lo)) {
+            top = m;
+        }
+    }
+    const pb_real_t d_low = has_dip ? c_dist(law, us, ue, c_lo, dur_s, &g) : d_m;
+    if (s_deg < d_low - tol) {
+        return PB_FIT_TOO_FAST;
+    }
+    if (top < m) {
+        const pb_real_t d_top = c_dist(law, us, ue, top, dur_s, &g);
+        if (s_deg > d_top + tol) {
+            return PB_FIT_TOO_SLOW;
+        }
+        finish_c(law, seg, us, solve_c(law, us, ue, s_deg, dur_s, c_lo, top), ue, dur_s);
+        return PB_FIT_OK;
+    }
+    if (s_deg <= d_m) {
+        if (has_dip) {
+            finish_c(law, seg, us, solve_c(law, us, ue, s_deg, dur_s, c_lo, m), ue, dur_s);
+        } else {
+            finish_split(law, seg, us, ue, s_deg, dur_s); /* s == d_m within tol */
+        }
+        return PB_FIT_OK;
+    }
+    if (top >= big && s_deg > d_big) {
+        /* Hump above both ends. */
+        if (!(top > big && fits_in(g_beside_end(law, m, big), dur_s))) {
+            if (s_deg <= d_big + tol) {
+                finish_split(law, seg, us, ue, s_deg, dur_s);
+                return PB_FIT_OK;
+            }
+            return PB_FIT_TOO_SLOW;
+        }
+        const pb_real_t c_hi = hump_high_end(law, us, ue, big, top, dur_s);
+        if (s_deg > c_dist(law, us, ue, c_hi, dur_s, &g) + tol) {
+            return PB_FIT_TOO_SLOW;
+        }
+        finish_c(law, seg, us, solve_c(law, us, ue, s_deg, dur_s, big, c_hi), ue, dur_s);
+        return PB_FIT_OK;
+    }
+    /* Between the ends: a blend with its cruise between us and ue (Fig. 5:
+     * slow down to the target speed, cruise, then stop), else the split. */
+    const pb_real_t x = minr(top, big);
+    const pb_real_t d_x = c_dist(law, us, ue, x, dur_s, &g);
+    if (s_deg <= d_x + tol || x >= big) {
+        const pb_real_t c = solve_c(law, us, ue, s_deg, dur_s, m, x);
+        pb_real_t gc;
+        (void)c_dist(law, us, ue, c, dur_s, &gc);
+        if (fits_in(gc, dur_s) && c > m && c < big) {
+            finish_c(law, seg, us, c, ue, dur_s);
+            return PB_FIT_OK;
+        }
+    }
+    /* The split cruises only at the boundary speeds, which the via rule
+     * allows even above the target (keep the faster speed / accelerate early). */
+    if (s_deg <= d_big + tol) {
+        finish_split(law, seg, us, ue, s_deg, dur_s);
+        return PB_FIT_OK;
+    }
+    return PB_FIT_TOO_SLOW;
+}
+
+static void split_ticks(pb_real_t b, pb_real_t dt, uint32_t *k, pb_real_t *f)
+{
+    pb_real_t n = PB_CEIL(b / dt) - PB_R(1.0);
+    if (n < PB_R(0.0)) {
+        n = PB_R(0.0);
+    }
+    *k = (uint32_t)n;
+    *f = b - n * dt; /* in [0, dt], up to rounding */
+}
+
+void pb_seg_set_ticks(pb_seg_t *seg, pb_real_t dt_s)
+{
+    split_ticks(seg->b1_s, dt_s, &seg->k1, &seg->f1_s);
+    split_ticks(seg->b2_s, dt_s, &seg->k2, &seg->f2_s);
+    split_ticks(seg->b3_s, dt_s, &seg->k3, &seg->f3_s);
+}
+
+/// Time since boundary (k, f) of tick i: (i - k) dt - f, exact in the integer part.
+static pb_real_t since(uint32_t i, uint32_t k, pb_real_t f, pb_real_t dt)
+{
+    const pb_real_t whole = (i >= k) ? (pb_real_t)(i - k) : -(pb_real_t)(k - i);
+    return whole * dt - f;
+}
+
+static pb_kin_t sign_kin(pb_kin_t k, pb_real_t sign)
+{
+    k.s_deg *= sign;
+    k.v_deg_s *= sign;
+    k.a_deg_s2 *= sign;
+    return k;
+}
+
+pb_kin_t pb_seg_eval_tick(const pb_seg_t *seg, pb_real_t ratio, uint32_t tick, pb_real_t dt_s)
+{
+    pb_kin_t k;
+    const pb_real_t u1 = since(tick, seg->k1, seg->f1_s, dt_s);
+    const pb_real_t u2 = since(tick, seg->k2, seg->f2_s, dt_s);
+    const pb_real_t u3 = since(tick, seg->k3, seg->f3_s, dt_s);
+    if (u1 < PB_R(0.0)) {
+        k.s_deg = seg->us_deg_s * since(tick, 0u, PB_R(0.0), dt_s);
+        k.v_deg_s = seg->us_deg_s;
+        k.a_deg_s2 = PB_R(0.0);
+    } else if (u2 < PB_R(0.0)) {
+        k = pb_trans_eval(ratio, seg->us_deg_s, seg->c_deg_s, seg->t1_s, u1);
+        k.s_deg += seg->s1_deg;
+    } else if (u3 < PB_R(0.0)) {
+        k.s_deg = seg->s2_deg + seg->c_deg_s * u2;
+        k.v_deg_s = seg->c_deg_s;
+        k.a_deg_s2 = PB_R(0.0);
+    } else {
+        k = pb_trans_eval(ratio, seg->c_deg_s, seg->ue_deg_s, seg->t2_s, u3);
+        k.s_deg += seg->s3_deg;
+    }
+    return sign_kin(k, seg->sign);
+}
+
+pb_kin_t pb_seg_eval(const pb_seg_t *seg, pb_real_t ratio, pb_real_t t_s)
+{
+    pb_kin_t k;
+    if (t_s < seg->b1_s) {
+        k.s_deg = seg->us_deg_s * t_s;
+        k.v_deg_s = seg->us_deg_s;
+        k.a_deg_s2 = PB_R(0.0);
+    } else if (t_s < seg->b2_s) {
+        k = pb_trans_eval(ratio, seg->us_deg_s, seg->c_deg_s, seg->t1_s, t_s - seg->b1_s);
+        k.s_deg += seg->s1_deg;
+    } else if (t_s < seg->b3_s) {
+        k.s_deg = seg->s2_deg + seg->c_deg_s * (t_s - seg->b2_s);
+        k.v_deg_s = seg->c_deg_s;
+        k.a_deg_s2 = PB_R(0.0);
+    } else {
+        k = pb_trans_eval(ratio, seg->c_deg_s, seg->ue_deg_s, seg->t2_s, t_s - seg->b3_s);
+        k.s_deg += seg->s3_deg;
+    }
+    return sign_kin(k, seg->sign);
+}

@@ -1,0 +1,61 @@
+/// parablend compile-time configuration.
+///
+/// Everything here is a compile-time choice so that the core needs no heap and
+/// every array has a fixed size:
+///   PB_JOINTS      number of joints planned together (default 4; tests also build 6)
+///   PB_RING_CAP    waypoints the planner can hold ahead of the motion (default 16)
+///   PB_REAL_FLOAT  define it to compute in float (Cortex-M4F, M0+); default double
+#ifndef PARABLEND_PB_CONFIG_H
+#define PARABLEND_PB_CONFIG_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+
+#ifndef PB_JOINTS
+#define PB_JOINTS 4
+#endif
+#if PB_JOINTS < 1 || PB_JOINTS > 16
+#error "PB_JOINTS must be 1..16"
+#endif
+
+#ifndef PB_RING_CAP
+#define PB_RING_CAP 16
+#endif
+#if PB_RING_CAP < 2 || PB_RING_CAP > 255
+#error "PB_RING_CAP must be 2..255"
+#endif
+
+#ifdef PB_REAL_FLOAT
+typedef float pb_real_t;
+#define PB_R(x) ((pb_real_t)(x##f))
+#define PB_SQRT(x) sqrtf(x)
+#define PB_FABS(x) fabsf(x)
+#define PB_CEIL(x) ceilf(x)
+/// Bisection steps: enough to reach the resolution of the type.
+#define PB_BISECT_STEPS 30
+/// Relative tolerance of feasibility comparisons.
+#define PB_EPS PB_R(2e-6)
+#else
+typedef double pb_real_t;
+#define PB_R(x) ((pb_real_t)(x))
+#define PB_SQRT(x) sqrt(x)
+#define PB_FABS(x) fabs(x)
+#define PB_CEIL(x) ceil(x)
+#define PB_BISECT_STEPS 60
+#define PB_EPS PB_R(1e-12)
+#endif
+
+/// Internal invariant check; the user may redefine it (e.g. to a fault handler).
+#ifndef PB_ASSERT
+#define PB_ASSERT(x) ((void)0)
+#endif
+
+/// Private functions are static in the library and visible to the unit tests.
+#ifdef PB_EXPOSE_PRIVATE
+#define PB_PRIVATE
+#else
+#define PB_PRIVATE static
+#endif
+
+#endif

@@ -1,0 +1,133 @@
+/// parablend planner: streaming multi-joint interpolation (paper sections 3-4).
+///
+/// The caller owns one pb_planner_t (static or on the stack); the library
+/// keeps no globals and never allocates. Waypoints are pushed one at a time
+/// into a ring of PB_RING_CAP slots; pb_tick() is called once per servo tick
+/// and returns every joint's position, velocity and acceleration.
+///
+/// Rules the planner implements (docs/algorithm.md has the derivations):
+///  (R1) Segment k runs from waypoint k-1 to waypoint k and is planned as
+///       soon as waypoint k+1 is known, or the stream has ended: the triple
+///       (M_{k-1}, M_k, M_{k+1}) of section 3.3, with virtual zero segments
+///       before the first and after the last waypoint.
+///  (R2) Each joint's speed at waypoint k follows the via rule of via.h.
+///  (R3) Synchronisation (section 4.1): the segment lasts the longest of the
+///       joints' shortest times, rounded UP to whole ticks:
+///           n_k = max(1, ceil(T_k * rate - 1e-9))
+///       so every waypoint is reached by all joints on the same tick, and the
+///       setpoint of that tick is the waypoint itself.
+///  (R4) Every joint is refit to exactly n_k ticks (segment.h); a joint that
+///       would still arrive too fast lowers its speed at waypoint k (the
+///       largest speed that fits, by bisection); if none fits the segment
+///       grows by max(1, n_k/16) ticks and all joints are refit (bounded).
+///  (R5) Starved (the next waypoint unknown, no end of stream) when a segment
+///       must start, the segment is planned to end at rest on its waypoint.
+///  (R6) Position, velocity and acceleration are continuous at every
+///       waypoint: transitions start and end at zero acceleration, and the
+///       speed a segment ends with is the one the next starts with.
+///
+/// Work per call: pb_tick() evaluates one closed-form piece per joint and, at
+/// most once per call, plans one segment (only when starved); pb_push() and
+/// pb_end_stream() plan at most two segments. Every loop is bounded.
+#ifndef PARABLEND_PLANNER_H
+#define PARABLEND_PLANNER_H
+
+#include "parablend/segment.h"
+
+/// Largest |position| accepted, in degrees.
+#define PB_Q_MAX_DEG PB_R(1e5)
+
+/// Error codes (negative); 0 is success.
+enum {
+    PB_OK = 0,
+    PB_ERR_ARG = -1,      ///< NULL pointer, NaN/Inf or out-of-range value in a call
+    PB_ERR_CONFIG = -2,   ///< configuration rejected (see pb_config_check)
+    PB_ERR_FULL = -3,     ///< no free waypoint slot
+    PB_ERR_STATE = -4,    ///< call not allowed now (e.g. push after end of stream)
+    PB_ERR_RANGE = -5,    ///< a segment would exceed 2^31 ticks
+    PB_ERR_INTERNAL = -6  ///< a bounded search gave up (a bug: please report)
+};
+
+/// pb_tick() results (>= 0).
+enum {
+    PB_RUNNING = 0,  ///< moving through the planned segments
+    PB_STARVED = 1,  ///< at rest on the last waypoint, waiting for more
+    PB_FINISHED = 2  ///< end of stream told and the last waypoint reached
+};
+
+typedef struct {
+    pb_real_t vmax_deg_s[PB_JOINTS];   ///< > 0
+    pb_real_t amax_deg_s2[PB_JOINTS];  ///< > 0
+    pb_real_t jmax_deg_s3[PB_JOINTS];  ///< >= 0; 0 = no jerk limit (the paper)
+    pb_real_t ratio;                   ///< r in [0, 1): constant-acceleration share (paper 0.8)
+    uint32_t rate_hz;                  ///< servo rate, 50 .. 20000
+    uint32_t min_ramp_ticks;           ///< shortest acceleration ramp in ticks, 0 .. 1000 (default 4)
+} pb_config_t;
+
+typedef struct {
+    pb_real_t q_deg[PB_JOINTS];
+    pb_real_t speed_deg_s;  ///< target speed of the segment ending here; 0 = none (vmax)
+} pb_waypoint_t;
+
+typedef struct {
+    uint32_t tick;                  ///< 1 for the first call after pb_init
+    pb_real_t q_deg[PB_JOINTS];
+    pb_real_t v_deg_s[PB_JOINTS];
+    pb_real_t a_deg_s2[PB_JOINTS];
+} pb_setpoint_t;
+
+/// One ring slot: a waypoint and, once planned, the segment that ends on it.
+typedef struct {
+    pb_real_t q_deg[PB_JOINTS];
+    pb_real_t speed_deg_s;
+    pb_real_t q0_deg[PB_JOINTS];  ///< start of the segment
+    pb_seg_t seg[PB_JOINTS];
+    uint32_t n_ticks;
+} pb_slot_t;
+
+typedef struct pb_planner {
+    pb_config_t cfg;
+    pb_trans_law_t law[PB_JOINTS];
+    pb_real_t dt_s;
+    pb_slot_t ring[PB_RING_CAP];
+    uint32_t head;       ///< slot of the segment running (or next to run)
+    uint32_t count;      ///< slots in use
+    uint32_t planned;    ///< slots from head whose segment is planned
+    pb_real_t plan_q_deg[PB_JOINTS];  ///< where the last planned segment ends
+    pb_real_t plan_v_deg_s[PB_JOINTS]; ///< signed speed it ends with
+    pb_real_t pos_deg[PB_JOINTS];     ///< last setpoint position
+    uint32_t tick;
+    uint32_t seg_tick;   ///< ticks done in the running segment
+    uint8_t active;      ///< head segment running
+    uint8_t ended;       ///< end of stream told
+} pb_planner_t;
+
+/// Default configuration: the paper's limits (10 deg/s, 20 deg/s^2, r 0.8),
+/// no jerk limit, 1 kHz, 4-tick ramps.
+void pb_config_default(pb_config_t *cfg);
+
+/// PB_OK or PB_ERR_CONFIG: every value finite, vmax > 0 (<= 1e5), amax > 0
+/// (<= 1e7), jmax >= 0, 0 <= r < 1 (r <= 0.99), rate 50..20000 Hz, min_ramp_ticks <= 1000.
+int pb_config_check(const pb_config_t *cfg);
+
+/// Starts a planner at rest at q0_deg. PB_ERR_ARG for NULL or a bad q0,
+/// PB_ERR_CONFIG for a bad configuration (p is then unusable).
+int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_JOINTS]);
+
+/// Appends a waypoint. PB_ERR_ARG: NULL, NaN/Inf, |q| > PB_Q_MAX_DEG or a
+/// negative speed; PB_ERR_FULL: no free slot; PB_ERR_STATE: after end of
+/// stream; PB_ERR_RANGE: the segment it completes would be too long. On any
+/// error nothing changes.
+int pb_push(pb_planner_t *p, const pb_waypoint_t *wp);
+
+/// No more waypoints will come: the last one is reached at rest.
+int pb_end_stream(pb_planner_t *p);
+
+/// Free slots for pb_push().
+uint32_t pb_free_slots(const pb_planner_t *p);
+
+/// Advances one servo tick and writes the setpoint. Returns PB_RUNNING,
+/// PB_STARVED or PB_FINISHED, or a negative error (PB_ERR_ARG for NULL).
+int pb_tick(pb_planner_t *p, pb_setpoint_t *out);
+
+#endif

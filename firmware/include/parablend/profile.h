@@ -1,0 +1,67 @@
+/// The smoothed velocity transition of the paper (section 3.1, eq. (1), Table 2).
+///
+/// One transition takes a joint from velocity v0 to v1 in a time T. Its jerk
+/// is the piecewise-linear pulse of eq. (1): up, down, zero, down, up, so the
+/// acceleration rises in a parabolic S from 0 to the peak A, holds A, and
+/// falls back to 0:
+///
+///        a        rise            constant            fall
+///        ^          .-'''''''''''''''''''''''''''''''-.
+///      A |        .'                                   '.
+///        |      .'                                       '.
+///      0 +----''                                           ''----> t
+///           0  tau 2tau                          T-2tau  T-tau  T
+///
+/// The four ramp sub-phases (each tau) share (1 - r) of T, the constant
+/// acceleration phase takes r*T: 1:1:16:1:1 for the paper's r = 0.8.
+///
+/// Facts the planner builds on (derived in docs/algorithm.md):
+///  (P1) velocity change  v1 - v0 = A * T * (1 + r) / 2, so the mean
+///       acceleration is (1 + r)/2 * A;
+///  (P2) the acceleration is symmetric in time, so the distance covered is
+///       exactly T * (v0 + v1) / 2;
+///  (P3) the peak jerk is A / tau = 8 |v1 - v0| / ((1 - r^2) T^2).
+///
+/// The shortest allowed T for a velocity change x = |v1 - v0| > 0 is
+///    T_min(x) = max( x / (amax (1+r)/2),                 -- |a| <= amax
+///                    2 min_ramp_ticks dt / (1 - r),      -- each ramp (2 tau) >= min_ramp_ticks ticks
+///                    sqrt(8 x / ((1 - r^2) jmax)) )      -- peak jerk <= jmax (if jmax > 0)
+/// and T_min(0) = 0 (no transition at all).
+#ifndef PARABLEND_PROFILE_H
+#define PARABLEND_PROFILE_H
+
+#include "parablend/pb_config.h"
+
+/// Per-joint constants of the transition law, computed once per configuration.
+typedef struct {
+    pb_real_t amean_deg_s2; ///< (1 + r)/2 * amax: mean acceleration of a full transition
+    pb_real_t floor_s;      ///< 2 * min_ramp_ticks * dt / (1 - r): shortest transition
+    pb_real_t jerk_k_s2;    ///< 8 / ((1 - r^2) jmax), 0 when there is no jerk limit
+    pb_real_t ratio;        ///< r, the constant-acceleration share of a transition
+} pb_trans_law_t;
+
+/// Position offset, velocity and acceleration of a joint inside a piece.
+typedef struct {
+    pb_real_t s_deg;
+    pb_real_t v_deg_s;
+    pb_real_t a_deg_s2;
+} pb_kin_t;
+
+/// Fills the law from the joint limits. Arguments must already be validated
+/// (amax > 0, 0 <= r < 1, jmax >= 0, dt > 0).
+void pb_trans_law_init(pb_trans_law_t *law, pb_real_t amax_deg_s2, pb_real_t jmax_deg_s3,
+                       pb_real_t ratio, pb_real_t dt_s, uint32_t min_ramp_ticks);
+
+/// Shortest duration of a transition changing the velocity by dv_deg_s
+/// (either sign). 0 when dv is 0. O(1).
+pb_real_t pb_trans_time(const pb_trans_law_t *law, pb_real_t dv_deg_s);
+
+/// Distance covered by the shortest transition between the speeds v0 and v1 (P2).
+pb_real_t pb_trans_dist(const pb_trans_law_t *law, pb_real_t v0_deg_s, pb_real_t v1_deg_s);
+
+/// Kinematics at local time u in [0, dur] of a transition from v0 to v1 lasting
+/// dur_s (closed form, Table 2; nothing is integrated). dur_s == 0 gives v0.
+pb_kin_t pb_trans_eval(pb_real_t ratio, pb_real_t v0_deg_s, pb_real_t v1_deg_s, pb_real_t dur_s,
+                       pb_real_t u_s);
+
+#endif
