@@ -202,9 +202,6 @@ static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
         }
         const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], cap[j], NULL);
         if (t < PB_R(0.0)) {
-#ifdef PB_DEBUG
-            DBG("tmin<0 j%d us %.17g ue %.17g s %.17g cap %.17g\n", j, (double)us[j], (double)ue[j], (double)s[j], (double)cap[j]);
-#endif
             return PB_ERR_INTERNAL;
         }
         if (t > longest) {
@@ -225,9 +222,6 @@ static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
                 pb_seg_hold(&seg[j]);
             } else if (fit_joint(&p->law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]) !=
                        PB_FIT_OK) {
-#ifdef PB_DEBUG
-                DBG("fit fail F %g am %g K %g r %g j%d n %g us %.17g ue %.17g s %.17g cap %.17g r=%d\n", (double)p->law[j].floor_s, (double)p->law[j].amean_deg_s2, (double)p->law[j].jerk_k_s2, (double)p->law[j].ratio, j, (double)n, (double)us[j], (double)ue[j], (double)s[j], (double)cap[j], pb_seg_fit(&p->law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]));
-#endif
                 ok = 0;
             }
         }
