@@ -105,7 +105,8 @@ static pb_real_t sign_of(pb_real_t x)
 /// duration that is a whole number of ticks is not pushed to the next one.
 static pb_real_t ticks_for(const pb_planner_t *p, pb_real_t dur_s)
 {
-    pb_real_t n = PB_CEIL(dur_s * (pb_real_t)p->cfg.rate_hz - PB_R(1e-9));
+    const pb_real_t x = dur_s * (pb_real_t)p->cfg.rate_hz;
+    pb_real_t n = PB_CEIL(x - PB_R(1e-9) - x * PB_TICK_REL);
     return n < PB_R(1.0) ? PB_R(1.0) : n;
 }
 

@@ -36,6 +36,9 @@ typedef float pb_real_t;
 #define PB_BISECT_STEPS 30
 /// Relative tolerance of feasibility comparisons.
 #define PB_EPS PB_R(2e-6)
+/// Relative slack of the tick rounding (R3) beyond its 1e-9 tick: float
+/// durations carry rounding of their own.
+#define PB_TICK_REL PB_R(1e-6)
 #else
 typedef double pb_real_t;
 #define PB_R(x) ((pb_real_t)(x))
@@ -44,6 +47,7 @@ typedef double pb_real_t;
 #define PB_CEIL(x) ceil(x)
 #define PB_BISECT_STEPS 60
 #define PB_EPS PB_R(1e-12)
+#define PB_TICK_REL PB_R(0.0)
 #endif
 
 /// Internal invariant check; the user may redefine it (e.g. to a fault handler).
