@@ -162,10 +162,60 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
     return tse + tcr;
 }
 
+/// Whether a change x > 0 takes x / abar: neither the ramp floor nor the jerk limit binds.
+static int is_linear(const pb_trans_law_t *law, pb_real_t x)
+{
+    return x > PB_R(0.0) && pb_trans_time(law, x) == x / law->amean_deg_s2;
+}
+
+/// d(c) = s where both transitions are in the linear part of the duration
+/// law: with sigma = sign(c - u), Tt(|c-u|)(c-u) = sigma (c-u)^2 / abar, so
+///   d(c) = c T - s1 (c-us)^2 / (2 abar) - s2 (c-ue)^2 / (2 abar)
+/// is a quadratic (linear for a blend). Returns 1 and *c if its root in
+/// [lo, hi] keeps both transitions linear with the assumed signs.
+static int solve_c_linear(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
+                          pb_real_t dur, pb_real_t lo, pb_real_t hi, pb_real_t *c)
+{
+    const pb_real_t mid = PB_R(0.5) * (lo + hi);
+    const pb_real_t s1 = (mid > us) ? PB_R(1.0) : PB_R(-1.0);
+    const pb_real_t s2 = (mid > ue) ? PB_R(1.0) : PB_R(-1.0);
+    const pb_real_t k = PB_R(0.5) / law->amean_deg_s2;
+    const pb_real_t qa = -(s1 + s2) * k;
+    const pb_real_t qb = dur + PB_R(2.0) * k * (s1 * us + s2 * ue);
+    const pb_real_t qc = -k * (s1 * us * us + s2 * ue * ue) - s;
+    pb_real_t root;
+    if (qa == PB_R(0.0)) {
+        if (qb == PB_R(0.0)) {
+            return 0;
+        }
+        root = -qc / qb;
+    } else {
+        const pb_real_t disc = qb * qb - PB_R(4.0) * qa * qc;
+        if (disc < PB_R(0.0)) {
+            return 0;
+        }
+        /* d grows with c here, so the root sits where d'(c) = 2 qa c + qb >= 0:
+         * c = (-qb + sqrt(disc)) / (2 qa), written without cancellation. */
+        const pb_real_t sq = PB_SQRT(disc);
+        root = (qb > PB_R(0.0)) ? (PB_R(2.0) * qc) / (-qb - sq) : (-qb + sq) / (PB_R(2.0) * qa);
+    }
+    if (!(root >= lo && root <= hi) || (root - us) * s1 <= PB_R(0.0) ||
+        (root - ue) * s2 <= PB_R(0.0) || !is_linear(law, PB_FABS(root - us)) ||
+        !is_linear(law, PB_FABS(root - ue))) {
+        return 0;
+    }
+    *c = root;
+    return 1;
+}
+
 /// Bisection for d(c) = s on [lo, hi] where d(lo) <= s <= d(hi); returns lo's side.
 static pb_real_t solve_c(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
                          pb_real_t dur, pb_real_t lo, pb_real_t hi)
 {
+    pb_real_t c;
+    if (solve_c_linear(law, us, ue, s, dur, lo, hi, &c)) {
+        return c; /* the exact root the bisection converges to */
+    }
     for (int i = 0; i < PB_BISECT_STEPS; i++) {
         const pb_real_t mid = PB_R(0.5) * (lo + hi);
         pb_real_t g;
@@ -186,6 +236,16 @@ static pb_real_t dip_low_end(const pb_trans_law_t *law, pb_real_t us, pb_real_t 
     (void)c_dist(law, us, ue, PB_R(0.0), dur, &g);
     if (fits_in(g, dur)) {
         return PB_R(0.0);
+    }
+    /* Shortcut: where both transitions take x / abar (the linear part of the
+     * duration law), g(c) = (us + ue - 2c) / abar, and g(c) = dur (1 + eps),
+     * the bound fits_in() tests, has this exact root. g falls strictly below
+     * m, so it is the root the bisection converges to. */
+    const pb_real_t c_lin =
+        PB_R(0.5) * (us + ue - law->amean_deg_s2 * dur * (PB_R(1.0) + PB_EPS));
+    if (c_lin >= PB_R(0.0) && c_lin < m && is_linear(law, us - c_lin) &&
+        is_linear(law, ue - c_lin)) {
+        return c_lin;
     }
     pb_real_t lo = PB_R(0.0); /* infeasible */
     pb_real_t hi = m;         /* feasible in the limit */
@@ -224,6 +284,48 @@ static pb_real_t hump_high_end(const pb_trans_law_t *law, pb_real_t us, pb_real_
     return lo;
 }
 
+/// What steps 1, 2 and 4 of the refit (docs/algorithm.md 2.2) find before
+/// any profile is solved: the slowest distance the joint can cover.
+typedef struct {
+    pb_real_t m, big, tse, tol, d_m, d_big, c_lo, d_low;
+    int has_dip;
+} fit_frame_t;
+
+/// PB_FIT_OK when the refit may go on, else its verdict. s_deg > 0.
+static int fit_frame(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
+                     pb_real_t dur_s, fit_frame_t *f)
+{
+    f->m = minr(us, ue);
+    f->big = maxr(us, ue);
+    f->tse = pb_trans_time(law, f->big - f->m);
+    f->tol = PB_EPS * (PB_R(1.0) + s_deg);
+    if (!fits_in(f->tse, dur_s)) {
+        return PB_FIT_TOO_SLOW; /* not even time to change from us to ue */
+    }
+    /* Distances of the split profile's two ends: all spare time at m, or at big. */
+    f->d_m = f->m * dur_s + PB_R(0.5) * f->tse * (f->big - f->m);
+    f->d_big = f->big * dur_s - PB_R(0.5) * f->tse * (f->big - f->m);
+    f->has_dip = (f->m > PB_R(0.0)) && fits_in(g_beside_end(law, f->m, f->big), dur_s);
+    f->c_lo = f->m;
+    f->d_low = f->d_m;
+    if (f->has_dip) {
+        pb_real_t g;
+        f->c_lo = dip_low_end(law, us, ue, f->m, dur_s);
+        f->d_low = c_dist(law, us, ue, f->c_lo, dur_s, &g);
+    }
+    return (s_deg < f->d_low - f->tol) ? PB_FIT_TOO_FAST : PB_FIT_OK;
+}
+
+int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
+                    pb_real_t dur_s)
+{
+    fit_frame_t f;
+    if (s_deg <= PB_R(0.0)) {
+        return !(us == PB_R(0.0) && ue == PB_R(0.0));
+    }
+    return fit_frame(law, us, ue, s_deg, dur_s, &f) == PB_FIT_TOO_FAST;
+}
+
 int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
                pb_real_t dur_s, pb_real_t ccap, pb_seg_t *seg)
 {
@@ -231,23 +333,16 @@ int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t 
         pb_seg_hold(seg);
         return (us == PB_R(0.0) && ue == PB_R(0.0)) ? PB_FIT_OK : PB_FIT_TOO_FAST;
     }
-    const pb_real_t m = minr(us, ue);
-    const pb_real_t big = maxr(us, ue);
-    const pb_real_t tse = pb_trans_time(law, big - m);
-    const pb_real_t tol = PB_EPS * (PB_R(1.0) + s_deg);
-    if (!fits_in(tse, dur_s)) {
-        return PB_FIT_TOO_SLOW; /* not even time to change from us to ue */
+    fit_frame_t f;
+    const int verdict = fit_frame(law, us, ue, s_deg, dur_s, &f);
+    if (verdict != PB_FIT_OK) {
+        return verdict;
     }
-    /* Distances of the split profile's two ends: all spare time at m, or at big. */
-    const pb_real_t d_m = m * dur_s + PB_R(0.5) * tse * (big - m);
-    const pb_real_t d_big = big * dur_s - PB_R(0.5) * tse * (big - m);
-    const int has_dip = (m > PB_R(0.0)) && fits_in(g_beside_end(law, m, big), dur_s);
+    const pb_real_t m = f.m, big = f.big, tol = f.tol, d_m = f.d_m, d_big = f.d_big;
+    const pb_real_t c_lo = f.c_lo;
+    const int has_dip = f.has_dip;
     pb_real_t g;
     pb_real_t top = ccap;
-    pb_real_t c_lo = m;
-    if (has_dip) {
-        c_lo = dip_low_end(law, us, ue, m, dur_s);
-    }
     if (top < m) {
         /* Both ends faster than the target speed: dip no lower than allowed,
          * and no deeper than the target (it yields to m when even that fails). */
@@ -255,10 +350,6 @@ int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t 
         if (!(has_dip && fits_in(g, dur_s) && top >= c_lo)) {
             top = m;
         }
-    }
-    const pb_real_t d_low = has_dip ? c_dist(law, us, ue, c_lo, dur_s, &g) : d_m;
-    if (s_deg < d_low - tol) {
-        return PB_FIT_TOO_FAST;
     }
     if (top < m) {
         const pb_real_t d_top = c_dist(law, us, ue, top, dur_s, &g);

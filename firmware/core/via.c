@@ -37,9 +37,7 @@ pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_
 
 static int v4_holds(const pb_trans_law_t *law, const pb_via_in_t *in, pb_real_t u)
 {
-    pb_seg_t seg;
-    return pb_seg_fit(law, u, in->cap_next_deg_s, in->s_next_deg, in->t_next_s,
-                      in->cap_next_deg_s, &seg) != PB_FIT_TOO_FAST;
+    return !pb_seg_too_fast(law, u, in->cap_next_deg_s, in->s_next_deg, in->t_next_s);
 }
 
 pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)

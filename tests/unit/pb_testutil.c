@@ -32,7 +32,7 @@ void pbt_check_init(pbt_check_t *k, const pbt_case_t *c)
 #ifdef PB_REAL_FLOAT
     k->tol_lim = 1e-5;
     k->tol_wp = 1e-3;
-    k->tol_pos = 2e-4;
+    k->tol_pos = 1e-3; /* float positions near 100 deg carry ~1e-5 of rounding per step */
     k->tol_fd = 2e-4;
 #else
     k->tol_lim = 1e-12;

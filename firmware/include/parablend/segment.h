@@ -61,6 +61,11 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
 int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
                pb_real_t dur_s, pb_real_t ccap, pb_seg_t *seg);
 
+/// Nonzero iff pb_seg_fit() would answer PB_FIT_TOO_FAST; cheaper (no
+/// profile is solved). Bounded work.
+int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
+                    pb_real_t dur_s);
+
 /// A hold: the joint stays where it is.
 void pb_seg_hold(pb_seg_t *seg);
 

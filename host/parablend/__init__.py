@@ -1,0 +1,1 @@
+"""parablend host package: numpy reference planner, checks, bounds, demo."""

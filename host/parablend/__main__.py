@@ -1,0 +1,30 @@
+"""python -m parablend <command> ...: dispatches to the subcommand modules."""
+import importlib
+import sys
+
+COMMANDS = {
+    "plan": ("parablend.plan_cli", "plan a waypoint CSV with the numpy reference"),
+    "bound": ("parablend.bound", "lower bound of the total time of a waypoint CSV"),
+    "check": ("parablend.checks", "check the invariants of a per-tick CSV"),
+    "demo": ("parablend.demo", "the paper's benchmark end to end, with plots"),
+    "bench": ("parablend.bench", "time / lower-bound ratios for make bench"),
+}
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("usage: python -m parablend <command> [args]\n\ncommands:")
+        for name, (_, text) in COMMANDS.items():
+            print(f"  {name:<6} {text}")
+        return 0 if argv else 2
+    name = argv.pop(0)
+    if name not in COMMANDS:
+        print(f"parablend: unknown command '{name}' (try --help)", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    return module.main(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,163 @@
+"""Achieved time versus the lower bound, for ``make bench``.
+
+``python -m parablend bench --plan build/host/parablend-plan [--cases 300] [--seed 1] [--check]``
+
+Why: the paper reports 7.45 s for its benchmark; our planner's time only means
+something beside what is achievable. This prints
+
+- the paper case (formula (2), 10 deg/s, 20 deg/s^2, r = 0.8, 1 kHz): the C
+  planner's time and per-segment durations beside the target (7.612 s), the
+  lower bound for this profile shape (7.604 s, parablend.bound), its r -> 1
+  limit (7.25 s, the plain trapezoid) and the paper's 7.45 s;
+- over a seeded random set (2-20 waypoints, 4 joints, steps 0-60 deg with holds
+  and reversals, random per-joint vmax/amax, r 0.5-0.9, 500-2000 Hz) the
+  time / bound ratio per band of r. A ratio below 1 means the bound or the
+  planner is wrong: exit status 1.
+
+--check also runs parablend.checks on every random trajectory (slower).
+"""
+import argparse
+import io
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from parablend import checks
+from parablend.bound import lower_bound, read_waypoints
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PAPER_CSV = os.path.normpath(os.path.join(HERE, "..", "..", "tests", "vectors", "paper_formula2.csv"))
+PAPER_LIMITS = {"vmax": 10.0, "amax": 20.0, "ratio": 0.8, "rate": 1000.0}
+PAPER_TARGET_S, PAPER_BOUND_S, PAPER_R1_S, PAPER_REPORTED_S = 7.612, 7.604, 7.25, 7.45
+
+
+def run_plan(plan, wp_csv, vmax, amax, ratio, rate, jmax=0.0):
+    """Runs the C CLI; returns its stdout (bytes). Limits: scalars or per-joint arrays."""
+    fmt = lambda x: ",".join(f"{y:.17g}" for y in np.atleast_1d(x))  # noqa: E731
+    cmd = [plan, "--vmax", fmt(vmax), "--amax", fmt(amax), "--jmax", fmt(jmax),
+           "--ratio", f"{ratio:.17g}", "--rate", f"{rate:.17g}", wp_csv]
+    res = subprocess.run(cmd, capture_output=True, check=False)
+    if res.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {res.returncode}: {res.stderr.decode().strip()}")
+    return res.stdout
+
+
+def parse_plan(stdout):
+    """CLI stdout -> checks.Trajectory."""
+    data = np.atleast_2d(np.loadtxt(io.BytesIO(stdout), delimiter=",", skiprows=1))
+    n = (data.shape[1] - 1) // 3
+    return checks.Trajectory(data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:])
+
+
+def last_time(stdout):
+    """The t of the last row, without parsing the rest."""
+    return float(stdout.rstrip().rsplit(b"\n", 1)[-1].split(b",", 1)[0])
+
+
+def random_case(rng, n_joints=4):
+    """One random problem: waypoints (K x N) and limits."""
+    k = int(rng.integers(2, 21))
+    sign = np.where(rng.random(n_joints) < 0.5, -1.0, 1.0)
+    steps = np.zeros((k - 1, n_joints))
+    for i in range(k - 1):
+        sign = np.where(rng.random(n_joints) < 0.35, -sign, sign)  # reversals
+        steps[i] = sign * rng.uniform(0.0, 60.0, n_joints)
+    steps[rng.random(steps.shape) < 0.2] = 0.0  # holds
+    wp = rng.uniform(-90.0, 90.0, n_joints) + np.vstack([np.zeros(n_joints), np.cumsum(steps, axis=0)])
+    return {"wp": wp, "vmax": rng.uniform(10.0, 90.0, n_joints), "amax": rng.uniform(20.0, 400.0, n_joints),
+            "ratio": float(rng.uniform(0.5, 0.9)), "rate": float(rng.integers(500, 2001))}
+
+
+def write_waypoints(path, wp):
+    header = ",".join(f"q{j + 1}" for j in range(wp.shape[1]))
+    np.savetxt(path, wp, delimiter=",", header=header, comments="", fmt="%.17g")
+
+
+def paper_report(plan):
+    lim = PAPER_LIMITS
+    out = run_plan(plan, PAPER_CSV, lim["vmax"], lim["amax"], lim["ratio"], lim["rate"])
+    traj = parse_plan(out)
+    wp, _ = read_waypoints(PAPER_CSV)
+    ticks = checks.waypoint_ticks(traj.q, wp, 1e-6)
+    bound, per_wp = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
+    r1, _ = lower_bound(wp, lim["vmax"], lim["amax"], 0.9999)
+    achieved = float(traj.t[-1])
+    print("paper case (formula (2), 10 deg/s, 20 deg/s^2, r = 0.8, 1 kHz)")
+    print(f"  achieved  {achieved:.3f} s  (C planner, {len(traj.t) - 1} ticks)")
+    print(f"  target    {PAPER_TARGET_S:.3f} s")
+    print(f"  bound     {PAPER_BOUND_S:.3f} s  (computed {bound:.6f} s, time/bound {achieved / bound:.5f})")
+    print(f"  r -> 1    {PAPER_R1_S:.3f} s  (computed at r = 0.9999: {r1:.6f} s)")
+    print(f"  paper     {PAPER_REPORTED_S:.3f} s")
+    print(f"  {'segment':>7} {'achieved_s':>10} {'bound_s':>9}")
+    for k in range(1, len(wp)):
+        if ticks[k] < 0 or ticks[k - 1] < 0:
+            print(f"  {k:>7} {'missed':>10}")
+            continue
+        seg = (ticks[k] - ticks[k - 1]) / lim["rate"]
+        print(f"  M{k:<6} {seg:>10.3f} {per_wp[k] - per_wp[k - 1]:>9.5f}")
+
+
+def random_report(plan, n_cases, seed, run_checks):
+    rng = np.random.default_rng(seed)
+    rows, n_viol = [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "wp.csv")
+        for idx in range(n_cases):
+            case = random_case(rng)
+            write_waypoints(path, case["wp"])
+            out = run_plan(plan, path, case["vmax"], case["amax"], case["ratio"], case["rate"])
+            bound, _ = lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
+            achieved = last_time(out)
+            if run_checks:
+                viol, _ = checks.check(parse_plan(out), case["wp"], case["vmax"], case["amax"], case["rate"])
+                n_viol += len(viol)
+                if viol:
+                    print(f"  case {idx}: {len(viol)} violations, first: {checks.format_violation(viol[0])}")
+            ratio = achieved / bound if bound > 0 else 1.0
+            rows.append((idx, case["ratio"], len(case["wp"]), achieved, bound, ratio))
+    arr = np.array(rows)
+    print(f"\nrandom set: {n_cases} cases, seed {seed} (time / lower bound)")
+    print(f"  {'r band':<9} {'cases':>5} {'mean':>7} {'median':>7} {'best':>7} {'worst':>7}")
+    bands = [(0.5, 0.6), (0.6, 0.7), (0.7, 0.8), (0.8, 0.9), (0.0, 1.0)]
+    for lo, hi in bands:
+        sel = arr[(arr[:, 1] >= lo) & (arr[:, 1] < hi)]
+        name = "all" if (lo, hi) == (0.0, 1.0) else f"{lo:.1f}-{hi:.1f}"
+        if len(sel) == 0:
+            print(f"  {name:<9} {0:>5}")
+            continue
+        q = sel[:, 5]
+        print(f"  {name:<9} {len(sel):>5} {q.mean():>7.4f} {np.median(q):>7.4f} {q.min():>7.4f} {q.max():>7.4f}")
+    worst = arr[np.argmax(arr[:, 5])]
+    print(f"  worst: case {int(worst[0])}, {int(worst[2])} waypoints, r = {worst[1]:.3f}, "
+          f"{worst[3]:.4f} s vs bound {worst[4]:.4f} s")
+    below = int(np.sum(arr[:, 5] < 1.0 - 1e-9))
+    if run_checks:
+        print(f"  checks: {n_viol} violations over {n_cases} trajectories")
+    if below:
+        print(f"  ERROR: {below} cases faster than the lower bound")
+    return below == 0 and n_viol == 0
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="python -m parablend bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--plan", default="build/host/parablend-plan", help="the C CLI")
+    ap.add_argument("--cases", type=int, default=300, help="random cases")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the random set")
+    ap.add_argument("--check", action="store_true", help="also run the invariant checks on each case")
+    args = ap.parse_args(argv)
+    if not os.access(args.plan, os.X_OK):
+        print(f"parablend bench: {args.plan} not found or not executable (make host)", file=sys.stderr)
+        return 2
+    start = time.monotonic()
+    try:
+        paper_report(args.plan)
+        ok = random_report(args.plan, args.cases, args.seed, args.check)
+    except RuntimeError as exc:
+        print(f"parablend bench: {exc}", file=sys.stderr)
+        return 1
+    print(f"  ({time.monotonic() - start:.1f} s)")
+    return 0 if ok else 1
