@@ -5,7 +5,7 @@
 #   make test     tools/deps.sh, build everything, run the CMocka tests of every
 #                 variant (double, float, 6 joints, float+6 joints, ASan/UBSan),
 #                 check that no firmware object touches the heap, run pytest
-#   make soak     `make test` with PB_PROPERTY_CASES=1000000 (property test)
+#   make soak     the property test with 10^6 random cases (two shards)
 #   make bench    native ns timings, callgrind instructions per tick / push,
 #                 size table
 #   make demo     python demo (plots) into build/demo
@@ -155,11 +155,17 @@ $(BUILD)/$(1)/core/%.o: firmware/core/%.c $$(MAKEFILE_DEPS) | check-cross-$(1)
 $$($(1)_LIB): $$($(1)_CORE_OBJS) | check-cross-$(1)
 	@rm -f $$@
 	$$($(1)_PREFIX)ar rcs $$@ $$^
+
+# One pb_planner_t in .bss: the RAM a planner instance takes on this target.
+$(1)_PROBE := $(BUILD)/$(1)/probe/state_probe.o
+$$($(1)_PROBE): tests/bench/state_probe.c $$(MAKEFILE_DEPS) | check-cross-$(1)
+	@mkdir -p $$(@D)
+	$$($(1)_PREFIX)gcc $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) -c $$< -o $$@
 endef
 
 $(foreach t,$(CROSS_TARGETS),$(eval $(call CROSS_TARGET,$(t))))
 
-CROSS_LIBS := $(foreach t,$(CROSS_TARGETS),$($(t)_LIB))
+CROSS_LIBS := $(foreach t,$(CROSS_TARGETS),$($(t)_LIB) $($(t)_PROBE))
 
 need_tool = command -v $(1) >/dev/null 2>&1 || { \
     echo "error: '$(1)' not found. Run tools/deps.sh (or: make deps) to install the toolchains." >&2; \
@@ -177,7 +183,7 @@ ifneq ($(findstring picolibc,$(RISCV_LIBC_FLAGS)),)
 endif
 
 # "target:size-tool:archive" triples for tools/size-table.sh.
-SIZE_SPECS := $(foreach t,$(CROSS_TARGETS),$(t):$($(t)_PREFIX)size:$($(t)_LIB))
+SIZE_SPECS := $(foreach t,$(CROSS_TARGETS),$(t):$($(t)_PREFIX)size:$($(t)_LIB):$($(t)_PROBE))
 
 # ---------------------------------------------------------------------------
 # Top-level targets
@@ -220,17 +226,23 @@ test:
 	$(MAKE) --no-print-directory check-unit
 	bash tools/check-no-heap.sh $(BUILD)
 	@if [ -d host/tests ]; then \
-	    rc=0; $(PY) -m pytest -q host/tests || rc=$$?; \
-	    if [ $$rc -eq 5 ]; then echo "pytest: no tests collected in host/tests"; \
-	    elif [ $$rc -ne 0 ]; then exit $$rc; fi; \
+	    $(PY) -m pytest -q host/tests; \
 	else \
 	    echo "pytest: no host/tests directory, skipped"; \
 	fi
 
-# The property test reads PB_PROPERTY_CASES (default 10000). No per-binary
-# time limit for the soak run (PB_UNIT_TIMEOUT=0).
+# 10^6 random cases of the property test on the double build, as two shards
+# with their own seeds, one per core (about 15 minutes on 2 cores).
 soak:
-	PB_PROPERTY_CASES=1000000 PB_UNIT_TIMEOUT=0 $(MAKE) --no-print-directory test
+	bash tools/deps.sh
+	$(MAKE) --no-print-directory $(BUILD)/host/tests/test_property
+	@set -e; \
+	PB_PROPERTY_CASES=500000 PB_PROPERTY_SEED=1001 $(BUILD)/host/tests/test_property > $(BUILD)/host/soak-1.log 2>&1 & p1=$$!; \
+	PB_PROPERTY_CASES=500000 PB_PROPERTY_SEED=1002 $(BUILD)/host/tests/test_property > $(BUILD)/host/soak-2.log 2>&1 & p2=$$!; \
+	rc=0; wait $$p1 || rc=1; wait $$p2 || rc=1; \
+	grep -h -E '^property:|failed' $(BUILD)/host/soak-1.log $(BUILD)/host/soak-2.log; \
+	if [ $$rc -ne 0 ]; then echo "soak: FAILED (logs in $(BUILD)/host/soak-*.log)"; exit 1; fi; \
+	echo "soak: 1000000 cases passed"
 
 bench:
 	bash tools/deps.sh
