@@ -25,6 +25,10 @@ cd "$(dirname "$0")/.."
 #                             riscv64-unknown-elf-gcc has no libc headers at all,
 #                             the Makefile uses --specs=picolibc.specs for it
 #   valgrind                  callgrind instruction counts in `make bench`
+#   user-mode-linux           UML kernel + CAN modules, for tools/with-vcan.sh
+#   kmod                      insmod, loads the CAN modules inside UML
+#   iproute2                  `ip link add ... type vcan` (natively and in UML)
+#   can-utils                 candump/cansend for the CAN integration tests
 APT_PACKAGES=(
     build-essential
     libcmocka-dev
@@ -33,6 +37,10 @@ APT_PACKAGES=(
     gcc-riscv64-unknown-elf
     picolibc-riscv64-unknown-elf
     valgrind
+    user-mode-linux
+    kmod
+    iproute2
+    can-utils
 )
 
 VENV=.venv
