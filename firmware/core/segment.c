@@ -13,6 +13,7 @@
 /// (each lasts at least the ramp floor); the split profile covers that range
 /// with one transition.
 #include "parablend/segment.h"
+#include "parablend/bisect.h"
 
 static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
 static pb_real_t maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
@@ -31,6 +32,36 @@ static pb_real_t c_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, p
 static pb_real_t hump_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t c)
 {
     return pb_trans_dist(law, us, c) + pb_trans_dist(law, c, ue);
+}
+
+/// What the bisections of this file search over: one joint's speeds,
+/// distance and duration.
+typedef struct {
+    const pb_trans_law_t *law;
+    pb_real_t us, ue, s, dur;
+} seg_ctx_t;
+
+static int hump_within(const void *ctx, pb_real_t c)
+{
+    const seg_ctx_t *x = (const seg_ctx_t *)ctx;
+    return hump_dist(x->law, x->us, x->ue, c) <= x->s;
+}
+
+static int covers_at_most(const void *ctx, pb_real_t c)
+{
+    const seg_ctx_t *x = (const seg_ctx_t *)ctx;
+    pb_real_t g;
+    return c_dist(x->law, x->us, x->ue, c, x->dur, &g) <= x->s;
+}
+
+static int fits_in(pb_real_t g, pb_real_t dur);
+
+static int transitions_fit(const void *ctx, pb_real_t c)
+{
+    const seg_ctx_t *x = (const seg_ctx_t *)ctx;
+    pb_real_t g;
+    (void)c_dist(x->law, x->us, x->ue, c, x->dur, &g);
+    return fits_in(g, x->dur);
 }
 
 /// g just beside min(us,ue) or max(us,ue): the transition that vanishes there
@@ -123,17 +154,9 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
                                         ? pb_trans_dist(law, m, big) + law->floor_s * big
                                         : PB_R(2.0) * law->floor_s * big;
             if (s_deg >= hplus) {
-                pb_real_t lo = big;
-                pb_real_t hi = ccap;
-                for (int i = 0; i < PB_BISECT_STEPS; i++) {
-                    const pb_real_t mid = PB_R(0.5) * (lo + hi);
-                    if (hump_dist(law, us, ue, mid) <= s_deg) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                const pb_real_t c = lo;
+                const seg_ctx_t x = {law, us, ue, s_deg, PB_R(0.0)};
+                const pb_real_t c =
+                    pb_bisect_keep_lo(hump_within, &x, big, ccap, PB_BISECT_STEPS);
                 const pb_real_t h = hump_dist(law, us, ue, c);
                 const pb_real_t tc = (c > PB_R(0.0)) ? (s_deg - h) / c : PB_R(0.0);
                 const pb_real_t u1 = pb_trans_time(law, c - us);
@@ -216,16 +239,8 @@ static pb_real_t solve_c(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, 
     if (solve_c_linear(law, us, ue, s, dur, lo, hi, &c)) {
         return c; /* the exact root the bisection converges to */
     }
-    for (int i = 0; i < PB_BISECT_STEPS; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        pb_real_t g;
-        if (c_dist(law, us, ue, mid, dur, &g) <= s) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
+    const seg_ctx_t x = {law, us, ue, s, dur};
+    return pb_bisect_keep_lo(covers_at_most, &x, lo, hi, PB_BISECT_STEPS);
 }
 
 /// Lowest feasible c of the dip: g falls with c below min(us,ue); g(m-) <= dur.
@@ -247,18 +262,9 @@ static pb_real_t dip_low_end(const pb_trans_law_t *law, pb_real_t us, pb_real_t 
         is_linear(law, ue - c_lin)) {
         return c_lin;
     }
-    pb_real_t lo = PB_R(0.0); /* infeasible */
-    pb_real_t hi = m;         /* feasible in the limit */
-    for (int i = 0; i < PB_BISECT_STEPS; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        (void)c_dist(law, us, ue, mid, dur, &g);
-        if (fits_in(g, dur)) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    return hi;
+    /* 0 is infeasible, m feasible in the limit */
+    const seg_ctx_t x = {law, us, ue, PB_R(0.0), dur};
+    return pb_bisect_keep_hi(transitions_fit, &x, PB_R(0.0), m, PB_BISECT_STEPS);
 }
 
 /// Highest feasible c of the hump up to top: g rises with c above max(us,ue).
@@ -270,18 +276,9 @@ static pb_real_t hump_high_end(const pb_trans_law_t *law, pb_real_t us, pb_real_
     if (fits_in(g, dur)) {
         return top;
     }
-    pb_real_t lo = big; /* feasible in the limit */
-    pb_real_t hi = top; /* infeasible */
-    for (int i = 0; i < PB_BISECT_STEPS; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        (void)c_dist(law, us, ue, mid, dur, &g);
-        if (fits_in(g, dur)) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
+    /* big is feasible in the limit, top infeasible */
+    const seg_ctx_t x = {law, us, ue, PB_R(0.0), dur};
+    return pb_bisect_keep_lo(transitions_fit, &x, big, top, PB_BISECT_STEPS);
 }
 
 /// What steps 1, 2 and 4 of the refit (docs/algorithm.md 2.2) find before
