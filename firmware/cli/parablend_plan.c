@@ -257,6 +257,7 @@ static int run(const char *path, const pb_config_t *cfg, FILE *out)
     int rc = -1;
     long lineno = 1;
     int started = 0;
+    long pushed = 0;
     int status = PB_RUNNING;
     if (fgets(line, sizeof line, in) == NULL) {
         fail("%s: empty file (expected a header q1..q%s)", path, PB_JOINTS == 4 ? "4" : "N");
@@ -308,6 +309,7 @@ static int run(const char *path, const pb_config_t *cfg, FILE *out)
             fail("%s: %s", where, err_name(prc));
             goto done;
         }
+        pushed++;
     }
     if (ferror(in)) {
         fail("%s: read error: %s", path, strerror(errno));
@@ -321,11 +323,12 @@ static int run(const char *path, const pb_config_t *cfg, FILE *out)
         fail("%s: %s", path, "planner rejected the end of the stream");
         goto done;
     }
-    do {
+    /* Only a start row: the output is that row alone (t = 0). */
+    while (pushed > 0 && status != PB_FINISHED) {
         if (tick_out(&planner, out, &status) != 0) {
             goto done;
         }
-    } while (status != PB_FINISHED);
+    }
     rc = 0;
 done:
     fclose(in);

@@ -230,6 +230,9 @@ def run(argv):
         raise InputError(f"{opts['path']}: {msg}") from None
     except PlanError as e:
         raise InputError(f"planner: internal planner error: {e}") from None
+    except MemoryError:
+        raise InputError(f"{opts['path']}: trajectory too long for the reference "
+                         "(the ticks do not fit in memory)") from None
     text = format_rows(traj)
     out_path = opts["output"]
     if out_path is None:

@@ -82,3 +82,12 @@ def test_good_run_writes_every_tick(tmp_path):
     assert len(rows) == 1 + 1056
     assert rows[1].startswith("0.000000000,0,0,0,0")
     assert rows[-1].split(",")[:2] == ["1.055000000", "5"]
+
+
+def test_start_row_only(tmp_path):
+    """Only the start: the output is the t = 0 row alone, like the reference."""
+    path = tmp_path / "in.csv"
+    path.write_text("q1,q2,q3,q4\n1,2,3,4\n")
+    p = run([str(path)])
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.splitlines()[1:] == ["0.000000000,1,2,3,4,0,0,0,0,0,0,0,0"]

@@ -14,6 +14,7 @@ a joint entering a segment above its target after V1, decelerating to 0: one
 shortest transition with a cruise of a few 1e-12 s at ``us`` is rejected).
 Here the split is used whenever ``s <= d_M + tol``; the C core does the same.
 """
+from .bisect import keep_hi, keep_lo
 from .constants import EPS, S_STEPS
 from .profile import c_profile, split_profile
 from .transition import trans_dist, trans_time
@@ -58,14 +59,8 @@ def min_time(law, us, ue, s, cap):
     if cap > M:
         hplus = trans_dist(law, m, M) + F * M if M > m else 2.0 * F * M
         if s >= hplus:
-            lo, hi = M, cap
-            for _ in range(S_STEPS):
-                mid = (lo + hi) / 2.0
-                if trans_dist(law, us, mid) + trans_dist(law, mid, ue) <= s:
-                    lo = mid
-                else:
-                    hi = mid
-            c = lo
+            c = keep_lo(lambda x: trans_dist(law, us, x) + trans_dist(law, x, ue) <= s,
+                        M, cap, S_STEPS)
             if c <= 0.0:
                 raise PlanError("Tmin: no positive cruise speed (S2)")
             h = trans_dist(law, us, c) + trans_dist(law, c, ue)
@@ -84,13 +79,7 @@ def _solve(law, us, ue, s, T, lo, hi):
 
     (Called with ``s`` itself; only a sensitivity analysis passes a biased
     ``s``, see :func:`fit`.)"""
-    for _ in range(S_STEPS):
-        mid = (lo + hi) / 2.0
-        if d_dist(law, us, ue, mid, T) <= s:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return keep_lo(lambda x: d_dist(law, us, ue, x, T) <= s, lo, hi, S_STEPS)
 
 
 def fit(law, us, ue, s, T, cap, solve_bias=0.0):
@@ -137,14 +126,7 @@ def fit(law, us, ue, s, T, cap, solve_bias=0.0):
         if g(0.0) <= T_ok:
             c_lo = 0.0
         else:
-            lo, hi = 0.0, m
-            for _ in range(S_STEPS):
-                mid = (lo + hi) / 2.0
-                if g(mid) <= T_ok:
-                    hi = mid
-                else:
-                    lo = mid
-            c_lo = hi
+            c_lo = keep_hi(lambda x: g(x) <= T_ok, 0.0, m, S_STEPS)
     else:
         c_lo = m
     # 3. the target yields to m unless a dip can honour it.
@@ -176,14 +158,7 @@ def fit(law, us, ue, s, T, cap, solve_bias=0.0):
         if g(top) <= T_ok:
             c_hi = top
         else:
-            lo, hi = M, top
-            for _ in range(S_STEPS):
-                mid = (lo + hi) / 2.0
-                if g(mid) <= T_ok:
-                    lo = mid
-                else:
-                    hi = mid
-            c_hi = lo
+            c_hi = keep_lo(lambda x: g(x) <= T_ok, M, top, S_STEPS)
         if s > d(c_hi) + tol:
             return TOO_SLOW, None
         return cprof(solve(M, c_hi))

@@ -5,15 +5,13 @@ Only joints whose segments on both sides of ``P_k`` have the same non-zero
 sign pass it moving (:func:`passes`); :func:`via_speed` applies V1-V4 in
 order V1, V2, V4, V3, each bisection running ``V_STEPS`` steps.
 
-Deviation from the letter of docs/algorithm.md sec. 3, which lists V3
-before V4: V4 lowers ``u`` by bisection without re-checking V3, and below
-``u_prev`` the reachable speeds need not form one interval (``dtr(u_prev, x)``
-is not monotone in ``x`` when the ramp floor F or the jerk term dominates
-``Tt``), so V4 can return a speed that cannot be reached within ``M_k``; the
-next segment's ``Tmin`` then hits the internal error of sec. 2.1 (S3), which
-the spec says the via rule prevents. Applying V3 last guarantees
-``dtr(u_prev, u) <= s`` (or ``u == u_prev``) and is what the C core does.
+V3 comes last (docs/algorithm.md sec. 3): V4 lowers ``u`` by bisection
+without re-checking V3, and below ``u_prev`` the reachable speeds need not
+form one interval (``dtr(u_prev, x)`` is not monotone in ``x`` when the ramp
+floor F or the jerk term dominates ``Tt``), so only V3 applied last
+guarantees ``dtr(u_prev, u) <= s`` (or ``u == u_prev``).
 """
+from .bisect import keep_lo
 from .constants import V_STEPS
 from .segment import TOO_FAST, fit
 from .transition import trans_dist
@@ -31,15 +29,8 @@ def reach(law, u_prev, s, u):
     ``u > u_prev``) or 0, ``hi = u``, ``dtr(u_prev, mid) <= s`` -> lo = mid."""
     if u == u_prev or trans_dist(law, u_prev, u) <= s:
         return u
-    lo = u_prev if u > u_prev else 0.0
-    hi = u
-    for _ in range(V_STEPS):
-        mid = (lo + hi) / 2.0
-        if trans_dist(law, u_prev, mid) <= s:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return keep_lo(lambda x: trans_dist(law, u_prev, x) <= s,
+                   u_prev if u > u_prev else 0.0, u, V_STEPS)
 
 
 def via_speed(law, u_prev, s, sn, cap, capn, t_next):
@@ -60,14 +51,7 @@ def via_speed(law, u_prev, s, sn, cap, capn, t_next):
         return trans_dist(law, x, capn) + trans_dist(law, capn, 0.0)
 
     if stop(u) > sn:
-        lo, hi = 0.0, u
-        for _ in range(V_STEPS):
-            mid = (lo + hi) / 2.0
-            if stop(mid) <= sn:
-                lo = mid
-            else:
-                hi = mid
-        u = lo
+        u = keep_lo(lambda x: stop(x) <= sn, 0.0, u, V_STEPS)
 
     # (V4) M_{k+1} must be coverable in t_next from u, leaving at capn.
     if t_next > 0.0:
@@ -75,15 +59,8 @@ def via_speed(law, u_prev, s, sn, cap, capn, t_next):
             return fit(law, x, capn, sn, t_next, capn)[0] != TOO_FAST
 
         if not ok(u) and ok(0.0):
-            lo, hi = 0.0, u
-            for _ in range(V_STEPS):
-                mid = (lo + hi) / 2.0
-                if ok(mid):
-                    lo = mid
-                else:
-                    hi = mid
-            u = lo
+            u = keep_lo(ok, 0.0, u, V_STEPS)
 
     # (V3) u must be reachable within M_k. Applied LAST, after V4: see the
-    # note in the module docstring (docs/algorithm.md lists it before V4).
+    # note in the module docstring (docs/algorithm.md sec. 3 gives this order).
     return reach(law, u_prev, s, u)
