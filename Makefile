@@ -186,6 +186,35 @@ endif
 SIZE_SPECS := $(foreach t,$(CROSS_TARGETS),$(t):$($(t)_PREFIX)size:$($(t)_LIB):$($(t)_PROBE))
 
 # ---------------------------------------------------------------------------
+# CAN protocol codec (docs/protocol.md): firmware/proto/*.c (parablend_can.c,
+# generated from protocol/parablend.dbc by tools/gen-codec.sh, and the
+# hand-written pb_proto.c) goes into every libparablend.a, host variants and
+# cross targets, with the same flags as firmware/core. The objects sit next to
+# the core's in build/<variant>/core/, so tools/check-no-heap.sh checks them.
+# ---------------------------------------------------------------------------
+
+PROTO_SRCS := $(wildcard firmware/proto/*.c)
+CPPFLAGS   += -Ifirmware/proto
+proto_objs  = $(PROTO_SRCS:firmware/proto/%.c=$(BUILD)/$(1)/core/%.o)
+
+define PROTO_HOST
+$(BUILD)/$(1)/core/%.o: firmware/proto/%.c $$(MAKEFILE_DEPS)
+	@mkdir -p $$(@D)
+	$$(CC) $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) $$(DEPFLAGS) -c $$< -o $$@
+$$($(1)_LIB): $(call proto_objs,$(1))
+endef
+
+define PROTO_CROSS
+$(BUILD)/$(1)/core/%.o: firmware/proto/%.c $$(MAKEFILE_DEPS) | check-cross-$(1)
+	@mkdir -p $$(@D)
+	$$($(1)_PREFIX)gcc $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) $$(DEPFLAGS) -c $$< -o $$@
+$$($(1)_LIB): $(call proto_objs,$(1))
+endef
+
+$(foreach v,$(VARIANTS),$(eval $(call PROTO_HOST,$(v))))
+$(foreach t,$(CROSS_TARGETS),$(eval $(call PROTO_CROSS,$(t))))
+
+# ---------------------------------------------------------------------------
 # Top-level targets
 # ---------------------------------------------------------------------------
 
@@ -225,6 +254,7 @@ test:
 	$(MAKE) --no-print-directory all unit-bins
 	$(MAKE) --no-print-directory check-unit
 	bash tools/check-no-heap.sh $(BUILD)
+	bash tools/gen-codec.sh --check  # firmware/proto matches protocol/parablend.dbc
 	@if [ -d host/tests ]; then \
 	    $(PY) -m pytest -q host/tests; \
 	else \

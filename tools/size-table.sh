@@ -10,19 +10,28 @@ set -euo pipefail
 
 cd "$(dirname "$0")/.."
 
-printf '%-16s %10s %10s %10s %14s\n' "core size" ".text" ".data" ".bss" "planner RAM"
+printf '%-22s %10s %10s %10s %14s\n' "size" ".text" ".data" ".bss" "planner RAM"
 for spec in "$@"; do
     IFS=: read -r name tool lib probe <<<"$spec"
     if [ ! -f "$lib" ]; then
-        printf '%-16s %10s\n' "$name" "(not built)"
+        printf '%-22s %10s\n' "$name" "(not built)"
         continue
     fi
-    # Berkeley format: a header line, then "text data bss dec hex file" per member.
     ram="-"
     if [ -n "${probe:-}" ] && [ -f "$probe" ]; then
-        ram=$("$tool" -B "$probe" | awk 'NR > 1 { b += $3 } END { print b }')
+        ram=$("$tool" -B "$probe" | awk 'NR > 1 { b += $3 }; END { print b }')
     fi
-    "$tool" -B "$lib" | awk -v name="$name" -v ram="$ram" '
-        NR > 1 { t += $1; d += $2; b += $3 }
-        END    { printf "%-16s %10d %10d %10d %14s\n", name, t, d, b, ram }'
+    # Berkeley format: a header line, then "text data bss dec hex member (ex archive)".
+    # Members built from firmware/proto (the CAN codec) get a row of their own,
+    # so the core's row is the interpolator alone.
+    proto=" $(ls firmware/proto/*.c 2>/dev/null | xargs -n1 basename 2>/dev/null | sed 's/\.c$/.o/' | tr '\n' ' ')"
+    "$tool" -B "$lib" | awk -v name="$name" -v ram="$ram" -v proto="$proto" '
+        NR > 1 {
+            if (index(proto, " " $6 " ")) { pt += $1; pd += $2; pb += $3; np++ }
+            else { t += $1; d += $2; b += $3 }
+        }
+        END {
+            printf "%-22s %10d %10d %10d %14s\n", name " core", t, d, b, ram
+            if (np) printf "%-22s %10d %10d %10d %14s\n", name " CAN codec", pt, pd, pb, "-"
+        }'
 done

@@ -8,6 +8,7 @@ COMMANDS = {
     "check": ("parablend.checks", "check the invariants of a per-tick CSV"),
     "demo": ("parablend.demo", "the paper's benchmark end to end, with plots"),
     "bench": ("parablend.bench", "time / lower-bound ratios for make bench"),
+    "busload": ("parablend.busload", "CAN bus load of the protocol (docs/protocol.md)"),
 }
 
 

@@ -1,0 +1,196 @@
+/// parablend CAN protocol glue: see pb_proto.h and docs/protocol.md.
+#include "pb_proto.h"
+
+#include <string.h>
+
+int pb_proto_base_ok(uint32_t base)
+{
+    return (base % PB_PROTO_ID_SPAN) == 0u && base >= PB_PROTO_BASE_MIN && base <= PB_PROTO_BASE_MAX &&
+           base != 0x080u;
+}
+
+uint32_t pb_proto_id(uint32_t base, uint32_t dbc_frame_id)
+{
+    return dbc_frame_id - PB_PROTO_DBC_BASE + base;
+}
+
+uint32_t pb_proto_dbc_id(uint32_t base, uint32_t can_id)
+{
+    if (can_id < base || can_id - base >= PB_PROTO_ID_SPAN) {
+        return 0u;
+    }
+    return can_id - base + PB_PROTO_DBC_BASE;
+}
+
+/* Saturating encoders: a value whose rounded raw value does not fit the
+ * signal (it lies beyond the DBC's [min|max] by more than half an LSB), or
+ * NaN, sets *sat and is clamped to the range end (NaN: 0). Otherwise the
+ * generated encoder rounds to nearest. lsb = decode(1) is the DBC's scale as
+ * the generated code has it (float), so r below is exactly what the generated
+ * encoder computes. The four SETPOINT_Jn messages share one layout, so J1's
+ * scaling functions serve all of them. */
+#define PB_PROTO_SAT(name, sig, raw_max)                                                           \
+    static int32_t name(float x, uint8_t *sat)                                                     \
+    {                                                                                              \
+        const float r = roundf(x / parablend_can_setpoint_j1_##sig##_decode(1));                   \
+        if (!(r == r)) {                                                                           \
+            *sat = 1u;                                                                             \
+            return 0;                                                                              \
+        }                                                                                          \
+        if (r > (float)(raw_max)) {                                                                \
+            *sat = 1u;                                                                             \
+            return (int32_t)(raw_max);                                                             \
+        }                                                                                          \
+        if (r < (float)(-(raw_max)-1)) {                                                           \
+            *sat = 1u;                                                                             \
+            return (int32_t)(-(raw_max)-1);                                                        \
+        }                                                                                          \
+        return parablend_can_setpoint_j1_##sig##_encode(x);                                        \
+    }
+
+PB_PROTO_SAT(sat_pos, pos, PB_PROTO_POS_RAW_MAX)
+PB_PROTO_SAT(sat_vel, vel, PB_PROTO_VEL_RAW_MAX)
+PB_PROTO_SAT(sat_acc, acc, PB_PROTO_ACC_RAW_MAX)
+
+static void encode_joint(uint32_t tick, float q, float v, float a, pb_proto_sp_joint_t *j)
+{
+    uint8_t sat = 0u;
+    j->tick_tag = (uint8_t)(tick & 7u);
+    j->pos = sat_pos(q, &sat);
+    j->vel = sat_vel(v, &sat);
+    j->acc = sat_acc(a, &sat);
+    j->sat = sat;
+}
+
+#define PB_PROTO_PACK_J(n)                                                                         \
+    do {                                                                                           \
+        struct parablend_can_setpoint_j##n##_t m;                                                  \
+        m.tick_tag = r.tick_tag;                                                                   \
+        m.sat = r.sat;                                                                             \
+        m.pos = r.pos;                                                                             \
+        m.vel = r.vel;                                                                             \
+        m.acc = r.acc;                                                                             \
+        rc = parablend_can_setpoint_j##n##_pack(data, &m, 8u);                                     \
+    } while (0)
+
+int pb_proto_pack_sp_joint(uint32_t tick, int joint, float q_deg, float v_deg_s, float a_deg_s2,
+                           uint8_t data[8])
+{
+    pb_proto_sp_joint_t r;
+    int rc = -1;
+    encode_joint(tick, q_deg, v_deg_s, a_deg_s2, &r);
+    switch (joint) {
+    case 1: PB_PROTO_PACK_J(1); break;
+    case 2: PB_PROTO_PACK_J(2); break;
+    case 3: PB_PROTO_PACK_J(3); break;
+    case 4: PB_PROTO_PACK_J(4); break;
+    default: return -1;
+    }
+    return rc == 8 ? (int)r.sat : -1;
+}
+
+#define PB_PROTO_UNPACK_J(n)                                                                       \
+    do {                                                                                           \
+        struct parablend_can_setpoint_j##n##_t m;                                                  \
+        if (parablend_can_setpoint_j##n##_unpack(&m, data, len) != 0) {                            \
+            return -1;                                                                             \
+        }                                                                                          \
+        out->tick_tag = m.tick_tag;                                                                \
+        out->sat = m.sat;                                                                          \
+        out->pos = m.pos;                                                                          \
+        out->vel = m.vel;                                                                          \
+        out->acc = m.acc;                                                                          \
+    } while (0)
+
+int pb_proto_unpack_sp_joint(int joint, const uint8_t *data, size_t len, pb_proto_sp_joint_t *out)
+{
+    if (len != 8u) {
+        return -1;
+    }
+    switch (joint) {
+    case 1: PB_PROTO_UNPACK_J(1); break;
+    case 2: PB_PROTO_UNPACK_J(2); break;
+    case 3: PB_PROTO_UNPACK_J(3); break;
+    case 4: PB_PROTO_UNPACK_J(4); break;
+    default: return -1;
+    }
+    return 0;
+}
+
+#if PB_JOINTS == PB_PROTO_JOINTS
+unsigned pb_proto_pack_setpoint(const pb_setpoint_t *sp, uint8_t data[PB_PROTO_JOINTS][8])
+{
+    unsigned mask = 0u;
+    for (int j = 0; j < PB_PROTO_JOINTS; j++) {
+        const int s = pb_proto_pack_sp_joint(sp->tick, j + 1, (float)sp->q_deg[j], (float)sp->v_deg_s[j],
+                                             (float)sp->a_deg_s2[j], data[j]);
+        if (s > 0) {
+            mask |= 1u << (unsigned)j;
+        }
+    }
+    return mask;
+}
+#endif
+
+void pb_proto_wp_asm_init(pb_proto_wp_asm_t *a)
+{
+    memset(a, 0, sizeof *a);
+}
+
+static int refuse(pb_proto_wp_asm_t *a, struct parablend_can_reject_t *rej, uint8_t reason, uint8_t part,
+                  uint16_t seq, uint16_t info)
+{
+    a->next_part = 0u; /* a refusal drops the waypoint in progress */
+    rej->reason = reason;
+    rej->selector = part;
+    rej->seq = seq;
+    rej->info = info;
+    return -(int)reason;
+}
+
+int pb_proto_wp_feed(pb_proto_wp_asm_t *a, const uint8_t *data, size_t len, pb_proto_waypoint_t *out,
+                     struct parablend_can_reject_t *rej)
+{
+    struct parablend_can_waypoint_t m;
+    if (len != PARABLEND_CAN_WAYPOINT_LENGTH) {
+        return refuse(a, rej, PARABLEND_CAN_REJECT_REASON_BAD_LENGTH_CHOICE, 0u, 0u,
+                      (uint16_t)PARABLEND_CAN_WAYPOINT_LENGTH);
+    }
+    (void)parablend_can_waypoint_unpack(&m, data, len);
+    if (!parablend_can_waypoint_part_is_in_range(m.part)) {
+        return refuse(a, rej, PARABLEND_CAN_REJECT_REASON_UNKNOWN_VALUE_CHOICE, m.part, m.seq, 0u);
+    }
+    const uint8_t expect = a->next_part;
+    if (m.part != expect || (expect != 0u && m.seq != a->wp.seq)) {
+        return refuse(a, rej, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE, m.part, m.seq, expect);
+    }
+    switch (m.part) {
+    case PARABLEND_CAN_WAYPOINT_PART_Q1_Q2_CHOICE:
+        a->wp.seq = m.seq;
+        a->wp.q_raw[0] = m.q1;
+        a->wp.q_raw[1] = m.q2;
+        a->next_part = 1u;
+        return PB_PROTO_WP_PART;
+    case PARABLEND_CAN_WAYPOINT_PART_Q3_Q4_CHOICE:
+        a->wp.q_raw[2] = m.q3;
+        a->wp.q_raw[3] = m.q4;
+        a->next_part = 2u;
+        return PB_PROTO_WP_PART;
+    default: /* PARABLEND_CAN_WAYPOINT_PART_SPEED_CHOICE */
+        a->wp.speed_raw = m.speed;
+        a->next_part = 0u;
+        *out = a->wp;
+        return PB_PROTO_WP_DONE;
+    }
+}
+
+#if PB_JOINTS == PB_PROTO_JOINTS
+void pb_proto_to_waypoint(const pb_proto_waypoint_t *in, pb_waypoint_t *out)
+{
+    out->q_deg[0] = (pb_real_t)parablend_can_waypoint_q1_decode(in->q_raw[0]);
+    out->q_deg[1] = (pb_real_t)parablend_can_waypoint_q2_decode(in->q_raw[1]);
+    out->q_deg[2] = (pb_real_t)parablend_can_waypoint_q3_decode(in->q_raw[2]);
+    out->q_deg[3] = (pb_real_t)parablend_can_waypoint_q4_decode(in->q_raw[3]);
+    out->speed_deg_s = (pb_real_t)parablend_can_waypoint_speed_decode(in->speed_raw);
+}
+#endif
