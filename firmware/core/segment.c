@@ -54,7 +54,8 @@ static int covers_at_most(const void *ctx, pb_real_t c)
     return c_dist(x->law, x->us, x->ue, c, x->dur, &g) <= x->s;
 }
 
-static int fits_in(pb_real_t g, pb_real_t dur);
+/// g <= dur with the relative slack of docs/algorithm.md sec. 2 (eps).
+static int fits_in(pb_real_t g, pb_real_t dur) { return g <= dur * (PB_R(1.0) + PB_EPS); }
 
 static int transitions_fit(const void *ctx, pb_real_t c)
 {
@@ -70,8 +71,6 @@ static pb_real_t g_beside_end(const pb_trans_law_t *law, pb_real_t m, pb_real_t 
 {
     return (big > m) ? pb_trans_time(law, big - m) + law->floor_s : PB_R(2.0) * law->floor_s;
 }
-
-static int fits_in(pb_real_t g, pb_real_t dur) { return g <= dur * (PB_R(1.0) + PB_EPS); }
 
 static void finish(pb_seg_t *seg, pb_real_t us, pb_real_t c, pb_real_t ue, pb_real_t ta,
                    pb_real_t t1, pb_real_t tc, pb_real_t t2)
