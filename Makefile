@@ -186,33 +186,31 @@ endif
 SIZE_SPECS := $(foreach t,$(CROSS_TARGETS),$(t):$($(t)_PREFIX)size:$($(t)_LIB):$($(t)_PROBE))
 
 # ---------------------------------------------------------------------------
-# CAN protocol codec (docs/protocol.md): firmware/proto/*.c (parablend_can.c,
-# generated from protocol/parablend.dbc by tools/gen-codec.sh, and the
-# hand-written pb_proto.c) goes into every libparablend.a, host variants and
-# cross targets, with the same flags as firmware/core. The objects sit next to
-# the core's in build/<variant>/core/, so tools/check-no-heap.sh checks them.
+# Firmware layers above the core, in every libparablend.a (host variants and
+# cross targets) with the same flags as firmware/core:
+#   firmware/proto  the CAN codec (docs/protocol.md): parablend_can.c,
+#                   generated from protocol/parablend.dbc by tools/gen-codec.sh,
+#                   and the hand-written glue pb_proto.c
+#   firmware/app    the CAN device application on top of the core and the
+#                   codec (parablend/app.h, parablend/port.h)
+# Their objects sit next to the core's in build/<variant>/core/, so
+# tools/check-no-heap.sh checks them too.
 # ---------------------------------------------------------------------------
 
-PROTO_SRCS := $(wildcard firmware/proto/*.c)
-CPPFLAGS   += -Ifirmware/proto
-proto_objs  = $(PROTO_SRCS:firmware/proto/%.c=$(BUILD)/$(1)/core/%.o)
+FW_LAYER_DIRS := firmware/proto firmware/app
+CPPFLAGS      += -Ifirmware/proto
+layer_objs     = $(foreach d,$(FW_LAYER_DIRS),$(patsubst $(d)/%.c,$(BUILD)/$(1)/core/%.o,$(wildcard $(d)/*.c)))
 
-define PROTO_HOST
-$(BUILD)/$(1)/core/%.o: firmware/proto/%.c $$(MAKEFILE_DEPS)
+# $(call LAYER_RULE,variant-or-target,dir,compiler,order-only-prerequisite)
+define LAYER_RULE
+$(BUILD)/$(1)/core/%.o: $(2)/%.c $$(MAKEFILE_DEPS) | $(4)
 	@mkdir -p $$(@D)
-	$$(CC) $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) $$(DEPFLAGS) -c $$< -o $$@
-$$($(1)_LIB): $(call proto_objs,$(1))
+	$(3) $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) $$(DEPFLAGS) -c $$< -o $$@
 endef
 
-define PROTO_CROSS
-$(BUILD)/$(1)/core/%.o: firmware/proto/%.c $$(MAKEFILE_DEPS) | check-cross-$(1)
-	@mkdir -p $$(@D)
-	$$($(1)_PREFIX)gcc $$(CPPFLAGS) $$(WARN) $$($(1)_FLAGS) $$(DEPFLAGS) -c $$< -o $$@
-$$($(1)_LIB): $(call proto_objs,$(1))
-endef
-
-$(foreach v,$(VARIANTS),$(eval $(call PROTO_HOST,$(v))))
-$(foreach t,$(CROSS_TARGETS),$(eval $(call PROTO_CROSS,$(t))))
+$(foreach v,$(VARIANTS),$(foreach d,$(FW_LAYER_DIRS),$(eval $(call LAYER_RULE,$(v),$(d),$$(CC),))))
+$(foreach t,$(CROSS_TARGETS),$(foreach d,$(FW_LAYER_DIRS),$(eval $(call LAYER_RULE,$(t),$(d),$$($(t)_PREFIX)gcc,check-cross-$(t)))))
+$(foreach v,$(VARIANTS) $(CROSS_TARGETS),$(eval $($(v)_LIB): $(call layer_objs,$(v))))
 
 # ---------------------------------------------------------------------------
 # Top-level targets

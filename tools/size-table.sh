@@ -22,16 +22,18 @@ for spec in "$@"; do
         ram=$("$tool" -B "$probe" | awk 'NR > 1 { b += $3 }; END { print b }')
     fi
     # Berkeley format: a header line, then "text data bss dec hex member (ex archive)".
-    # Members built from firmware/proto (the CAN codec) get a row of their own,
-    # so the core's row is the interpolator alone.
-    proto=" $(ls firmware/proto/*.c 2>/dev/null | xargs -n1 basename 2>/dev/null | sed 's/\.c$/.o/' | tr '\n' ' ')"
-    "$tool" -B "$lib" | awk -v name="$name" -v ram="$ram" -v proto="$proto" '
+    # Members are grouped by the folder their source is in, so the core row is
+    # the interpolator alone: firmware/core, then the app and the CAN codec.
+    members() { ls "$1"/*.c 2>/dev/null | xargs -n1 basename 2>/dev/null | sed 's/\.c$/.o/' | tr '\n' ' '; }
+    "$tool" -B "$lib" | awk -v name="$name" -v ram="$ram" \
+        -v app=" $(members firmware/app)" -v proto=" $(members firmware/proto)" '
         NR > 1 {
-            if (index(proto, " " $6 " ")) { pt += $1; pd += $2; pb += $3; np++ }
-            else { t += $1; d += $2; b += $3 }
+            g = index(proto, " " $6 " ") ? "codec" : (index(app, " " $6 " ") ? "app" : "core")
+            t[g] += $1; d[g] += $2; b[g] += $3; n[g]++
         }
         END {
-            printf "%-22s %10d %10d %10d %14s\n", name " core", t, d, b, ram
-            if (np) printf "%-22s %10d %10d %10d %14s\n", name " CAN codec", pt, pd, pb, "-"
+            printf "%-22s %10d %10d %10d %14s\n", name " core", t["core"], d["core"], b["core"], ram
+            if (n["app"]) printf "%-22s %10d %10d %10d %14s\n", name " app", t["app"], d["app"], b["app"], "-"
+            if (n["codec"]) printf "%-22s %10d %10d %10d %14s\n", name " CAN codec", t["codec"], d["codec"], b["codec"], "-"
         }'
 done

@@ -1,0 +1,113 @@
+/// parablend application layer: a CAN device speaking docs/protocol.md on top
+/// of the planner (planner.h) and the codec (firmware/proto), through a port
+/// (port.h). Portable C99, no heap, no globals: the caller owns a pb_app_t.
+///
+///   pb_app_init(&app, &port, base)  once;
+///   pb_app_poll(&app)               often (main loop / CAN RX interrupt
+///                                   bottom half): drains RX, answers frames;
+///   pb_app_tick(&app)               from the servo timer at RateHz.
+///
+/// The protocol carries 4 joints, so the layer exists only for PB_JOINTS == 4
+/// (other builds compile app.c to nothing).
+///
+/// Choices made where docs/protocol.md is silent:
+///  (C1) Clock. pb_app_tick() is the servo clock in timer mode and whenever
+///       no lockstep stream runs: one motion tick if RUNNING/STOPPING in
+///       timer mode, else housekeeping only. In lockstep RUNNING/STOPPING
+///       each accepted SYNC (inside pb_app_poll) is one motion tick and
+///       pb_app_tick() only retries queued frames and checks the heartbeat.
+///       Periods are counted in clock ticks: PROGRESS every max(1, rate/100),
+///       STATUS every max(1, rate/10) ticks (rate = active RateHz, 1000 Hz
+///       before any configuration).
+///  (C2) "On change" STATUS is coalesced: a change sets a flag, and one
+///       STATUS goes out at the end of each pb_app_poll()/pb_app_tick() call.
+///       A change of Starved or EndOfStream also counts as a change.
+///  (C3) TX full. The 4 SETPOINT frames of a tick are kept until all are
+///       queued and retried on every poll/tick; while they wait, a SYNC is
+///       refused with BUSY, and in timer mode a new tick replaces them and
+///       counts as late (LateTicks). A STATUS that cannot be queued stays due;
+///       a REJECT or PROGRESS that cannot be queued is dropped (RejectCount
+///       counts every REJECT generated, so the host sees the loss). A port
+///       error other than EBUSY faults the device (CAN_ERROR).
+///  (C4) Check order of CONTROL: length, stop commands (never refused),
+///       unknown Command (UNKNOWN_VALUE), version, unknown StartMode (START),
+///       state. StartMode of other commands is ignored.
+///  (C5) CONFIG: length, state, unknown Item (UNKNOWN_VALUE, also items in
+///       the gaps of the table), then the value (VALUE_RANGE, Info 0). COMMIT:
+///       state, version, completeness, ranges (pb_config_check failure:
+///       Info 0; Qmin >= Qmax: Info = that QMIN item). Staged values survive
+///       a refused COMMIT. HB_TIMEOUT_MS is part of the configuration.
+///  (C6) Seq 0 in READY/RUNNING is BAD_STATE (the state table), not SEQUENCE.
+///       START_MISMATCH compares with the last setpoint to 1e-4 deg plus 1 %
+///       slack for float decoding.
+///  (C7) ReachedSeq: Seq 0 is "reached" when the stream opens (the joints
+///       are there); each freed planner slot then reaches the next Seq.
+///  (C8) STOP in RUNNING ends the stream (pb_end_stream): the waypoints
+///       already accepted are still run (the core has no call to drop them),
+///       then FINISHED. Waypoints after STOP are refused (BAD_STATE).
+///  (C9) Heartbeat: the timeout counts from entering READY or the last valid
+///       HEARTBEAT, whichever is later; checked only when the port has now_us.
+///  (C10) Frames with a device -> host offset are ignored (no REJECT), as are
+///       frames outside the block. A receive overflow reported by the port
+///       (-PB_PORT_EOVERFLOW) counts in RxOverflows.
+#ifndef PARABLEND_APP_H
+#define PARABLEND_APP_H
+
+#include <stdint.h>
+
+#include "parablend/planner.h"
+#include "parablend/port.h"
+#include "pb_proto.h"
+
+#if PB_JOINTS == PB_PROTO_JOINTS
+
+/// Items that must all be set once before the first COMMIT.
+#define PB_APP_N_ITEMS 24
+
+typedef struct {
+    pb_config_t pc;                   ///< planner part
+    float qmin[PB_PROTO_JOINTS], qmax[PB_PROTO_JOINTS];
+    uint32_t hb_timeout_ms;
+} pb_app_cfg_t;
+
+typedef struct pb_app {
+    pb_port_t port;
+    uint32_t base;
+    pb_app_cfg_t active, staged;
+    uint32_t items_set;               ///< bit i: item of index i set since boot
+    uint8_t cfg_valid;                ///< a COMMIT succeeded since boot
+    uint8_t state;                    ///< PARABLEND_CAN_STATUS_STATE_*
+    uint8_t fault;                    ///< PARABLEND_CAN_STATUS_FAULT_CODE_*
+    uint8_t lockstep, eos, saturated, starved;
+    uint16_t last_seq;                ///< 0xFFFF: none
+    uint16_t reached_seq;             ///< 0xFFFF: none
+    uint8_t reject_count, late_ticks, sat_ticks, rx_overflows;
+    pb_planner_t pl;
+    pb_proto_wp_asm_t wpa;
+    uint16_t seq_fifo[PB_RING_CAP];   ///< Seqs in the planner ring, oldest first
+    uint32_t seq_head, seq_count;
+    pb_real_t held_q[PB_PROTO_JOINTS];
+    uint8_t held_valid;               ///< setpoints sent since boot
+    uint32_t sp_tick;                 ///< tick of the last setpoint (PROGRESS.Tick)
+    uint8_t sp_data[PB_PROTO_JOINTS][8];
+    uint8_t sp_pending;               ///< SETPOINT frames of the last tick not yet queued (0..4)
+    uint8_t status_due, progress_due;
+    uint32_t clk_status, clk_progress;  ///< clock ticks since the last periodic frame
+    uint32_t hb_last_us;
+} pb_app_t;
+
+/// Boots the device (IDLE, no configuration; defaults staged). Returns
+/// PB_OK, or PB_ERR_ARG for NULL, a port without can_send/can_recv, or a
+/// base that pb_proto_base_ok() refuses.
+int pb_app_init(pb_app_t *app, const pb_port_t *port, uint32_t base);
+
+/// Drains the port's RX queue and handles every frame. Returns the number
+/// of frames read, or a negative error (PB_ERR_ARG for NULL).
+int pb_app_poll(pb_app_t *app);
+
+/// One clock tick (C1). Returns the state after it (PARABLEND_CAN_STATUS_STATE_*),
+/// or PB_ERR_ARG for NULL.
+int pb_app_tick(pb_app_t *app);
+
+#endif
+#endif

@@ -1,0 +1,31 @@
+/// parablend port interface: what the application layer (app.h) needs from
+/// the platform, as a struct of function pointers and a context pointer, so
+/// the same app.c runs on Linux SocketCAN, an STM32 bxCAN/FDCAN driver or the
+/// in-memory fake of tests/unit/test_app.c. No globals: the caller owns the
+/// pb_port_t and whatever ctx points to.
+#ifndef PARABLEND_PORT_H
+#define PARABLEND_PORT_H
+
+#include <stdint.h>
+
+/// Error codes a port returns, negated (e.g. return -PB_PORT_EBUSY).
+enum {
+    PB_PORT_EBUSY = 1,  ///< can_send: TX queue full, try again later
+    PB_PORT_EIO = 2,    ///< bus-off or another hardware error
+    PB_PORT_EOVERFLOW = 3  ///< can_recv: the RX FIFO lost frames (the app counts it, then reads on)
+};
+
+typedef struct pb_port {
+    void *ctx;  ///< passed to every call
+    /// Queues one classic CAN frame (11-bit id, len 0..8). 0, or a negative
+    /// PB_PORT_* code; the frame is not queued on error.
+    int (*can_send)(void *ctx, uint32_t id, const uint8_t *data, uint8_t len);
+    /// Takes one received frame: 1 = *id, data[0..7], *len filled; 0 = none;
+    /// negative PB_PORT_* code on error.
+    int (*can_recv)(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len);
+    /// Optional (may be NULL): a free-running microsecond clock (wrapping at
+    /// 2^32). Without it the heartbeat timeout is never checked.
+    uint32_t (*now_us)(void *ctx);
+} pb_port_t;
+
+#endif

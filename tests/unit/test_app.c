@@ -1,0 +1,725 @@
+/// The application layer (firmware/app/app.c, parablend/app.h) against a fake
+/// in-memory port: an RX queue the test fills with host frames and a TX log
+/// of everything the device sends. The paper's benchmark is configured and
+/// streamed over the protocol, run in lockstep by SYNC frames, and every
+/// SETPOINT frame is decoded and compared with pb_planner driven directly;
+/// then one test per REJECT reason, each checking that nothing moved.
+///
+/// The protocol carries 4 joints: for other PB_JOINTS this is an empty suite.
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <cmocka.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "parablend/app.h"
+#include "pb_testutil.h"
+
+#if PB_JOINTS == PB_PROTO_JOINTS
+
+#define BASE 0x120u
+#define ID(name) pb_proto_id(BASE, PARABLEND_CAN_##name##_FRAME_ID)
+#define TX_CAP 65536u
+#define RX_CAP 1024u
+
+typedef struct {
+    uint32_t id;
+    uint8_t len;
+    uint8_t d[8];
+} frame_t;
+
+/* The fake port. Static: the TX log of a whole run is ~1 MB. */
+typedef struct {
+    frame_t rx[RX_CAP];
+    unsigned rx_head, rx_n;
+    frame_t tx[TX_CAP];
+    unsigned tx_n;
+    int sp_busy; /* refuse SETPOINT frames with -PB_PORT_EBUSY */
+} fake_t;
+
+static fake_t fk;
+static pb_app_t app;
+
+static int fk_send(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    fake_t *f = ctx;
+    const uint32_t off = id - BASE;
+    if (f->sp_busy && off >= 2u && off <= 5u) {
+        return -PB_PORT_EBUSY;
+    }
+    assert_true(f->tx_n < TX_CAP);
+    f->tx[f->tx_n].id = id;
+    f->tx[f->tx_n].len = len;
+    memcpy(f->tx[f->tx_n].d, data, len);
+    f->tx_n++;
+    return 0;
+}
+
+static int fk_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
+{
+    fake_t *f = ctx;
+    if (f->rx_n == 0u) {
+        return 0;
+    }
+    const frame_t *fr = &f->rx[f->rx_head];
+    *id = fr->id;
+    *len = fr->len;
+    memcpy(data, fr->d, 8);
+    f->rx_head = (f->rx_head + 1u) % RX_CAP;
+    f->rx_n--;
+    return 1;
+}
+
+static void host_send(uint32_t id, const uint8_t *d, uint8_t len)
+{
+    assert_true(fk.rx_n < RX_CAP);
+    frame_t *fr = &fk.rx[(fk.rx_head + fk.rx_n) % RX_CAP];
+    fr->id = id;
+    fr->len = len;
+    memset(fr->d, 0, 8);
+    if (len > 0u) {
+        memcpy(fr->d, d, len);
+    }
+    fk.rx_n++;
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    pb_port_t port = {&fk, fk_send, fk_recv, NULL};
+    memset(&fk, 0, sizeof fk);
+    assert_int_equal(pb_app_init(&app, &port, BASE), PB_OK);
+    return 0;
+}
+
+/* ---- host side helpers -------------------------------------------------- */
+
+static void control(uint8_t cmd, uint8_t ver, uint8_t mode)
+{
+    struct parablend_can_control_t m = {cmd, ver, mode};
+    uint8_t d[8];
+    assert_int_equal(parablend_can_control_pack(d, &m, 8), 3);
+    host_send(ID(CONTROL), d, 3);
+}
+
+static void cfg_item(uint8_t item, float f, uint32_t u)
+{
+    struct parablend_can_config_t m;
+    uint8_t d[8];
+    memset(&m, 0, sizeof m);
+    m.item = item;
+    m.commit_version = (uint8_t)u;
+    m.ratio = f;
+    m.rate_hz = m.min_ramp_ticks = m.hb_timeout_ms = u;
+    m.vmax1 = m.vmax2 = m.vmax3 = m.vmax4 = f;
+    m.amax1 = m.amax2 = m.amax3 = m.amax4 = f;
+    m.jmax1 = m.jmax2 = m.jmax3 = m.jmax4 = f;
+    m.qmin1 = m.qmin2 = m.qmin3 = m.qmin4 = f;
+    m.qmax1 = m.qmax2 = m.qmax3 = m.qmax4 = f;
+    assert_int_equal(parablend_can_config_pack(d, &m, 8), 8);
+    host_send(ID(CONFIG), d, 8);
+}
+
+/* The paper's configuration, as the host has it in float. */
+static const float VMAX = 10.0f, AMAX = 20.0f, RATIO = 0.8f;
+
+static void configure(void)
+{
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_RATIO_CHOICE, RATIO, 0);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_RATE_HZ_CHOICE, 0, 1000);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_MIN_RAMP_TICKS_CHOICE, 0, 4);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 0);
+    for (uint8_t j = 0; j < 4; j++) {
+        cfg_item((uint8_t)(16 + j), VMAX, 0);
+        cfg_item((uint8_t)(32 + j), AMAX, 0);
+        cfg_item((uint8_t)(48 + j), 0.0f, 0);
+        cfg_item((uint8_t)(64 + j), -180.0f, 0);
+        cfg_item((uint8_t)(80 + j), 180.0f, 0);
+    }
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_COMMIT_CHOICE, 0, PB_PROTO_VERSION);
+}
+
+static void ref_config(pb_config_t *c)
+{
+    pb_config_default(c);
+    for (int j = 0; j < 4; j++) {
+        c->vmax_deg_s[j] = (pb_real_t)VMAX;
+        c->amax_deg_s2[j] = (pb_real_t)AMAX;
+        c->jmax_deg_s3[j] = 0;
+    }
+    c->ratio = (pb_real_t)RATIO;
+    c->rate_hz = 1000u;
+    c->min_ramp_ticks = 4u;
+}
+
+static void waypoint_raw(uint16_t seq, const int32_t q[4], uint16_t speed)
+{
+    struct parablend_can_waypoint_t m;
+    uint8_t d[8];
+    for (uint8_t part = 0; part < 3; part++) {
+        memset(&m, 0, sizeof m);
+        m.part = part;
+        m.seq = seq;
+        m.q1 = q[0];
+        m.q2 = q[1];
+        m.q3 = q[2];
+        m.q4 = q[3];
+        m.speed = speed;
+        assert_int_equal(parablend_can_waypoint_pack(d, &m, 8), 8);
+        host_send(ID(WAYPOINT), d, 8);
+    }
+}
+
+static void waypoint_deg(uint16_t seq, double q0, double q1, double q2, double q3)
+{
+    const int32_t q[4] = {(int32_t)lround(q0 * 1e4), (int32_t)lround(q1 * 1e4), (int32_t)lround(q2 * 1e4),
+                          (int32_t)lround(q3 * 1e4)};
+    waypoint_raw(seq, q, 0);
+}
+
+static void sync_frame(void)
+{
+    host_send(ID(SYNC), NULL, 0);
+}
+
+static int poll(void)
+{
+    return pb_app_poll(&app);
+}
+
+/* The last STATUS the device sent (fails if none). */
+static struct parablend_can_status_t last_status(void)
+{
+    struct parablend_can_status_t s;
+    for (unsigned i = fk.tx_n; i-- > 0u;) {
+        if (fk.tx[i].id == ID(STATUS)) {
+            assert_int_equal(parablend_can_status_unpack(&s, fk.tx[i].d, 8), 0);
+            return s;
+        }
+    }
+    fail_msg("no STATUS sent");
+    return s;
+}
+
+/* REJECT frames sent from TX log index `from` on. */
+static unsigned rejects_since(unsigned from, struct parablend_can_reject_t *last)
+{
+    unsigned n = 0;
+    for (unsigned i = from; i < fk.tx_n; i++) {
+        if (fk.tx[i].id == ID(REJECT)) {
+            assert_int_equal(fk.tx[i].len, 8);
+            assert_int_equal(parablend_can_reject_unpack(last, fk.tx[i].d, 8), 0);
+            n++;
+        }
+    }
+    return n;
+}
+
+/* ---- the paper's benchmark over the protocol ---------------------------- */
+
+static int read_paper(double wp[16][4])
+{
+    FILE *f = fopen("tests/vectors/paper_formula2.csv", "r");
+    char line[256];
+    int n = 0;
+    assert_non_null(f);
+    assert_non_null(fgets(line, sizeof line, f)); /* header */
+    while (n < 16 && fgets(line, sizeof line, f) != NULL) {
+        if (sscanf(line, "%lf,%lf,%lf,%lf", &wp[n][0], &wp[n][1], &wp[n][2], &wp[n][3]) == 4) {
+            n++;
+        }
+    }
+    fclose(f);
+    return n;
+}
+
+static void test_paper_lockstep(void **state)
+{
+    (void)state;
+    double wp[16][4];
+    const int n = read_paper(wp);
+    assert_int_equal(n, 9); /* start + the paper's 8 waypoints */
+    assert_true(wp[0][0] == 0.0 && wp[0][1] == 0.0 && wp[0][2] == 0.0 && wp[0][3] == 0.0);
+
+    configure();
+    poll();
+    assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
+    waypoint_deg(0, wp[0][0], wp[0][1], wp[0][2], wp[0][3]);
+    poll();
+    assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_READY_CHOICE);
+
+    /* Stream with credits = FreeSlots - (seq_sent - LastSeq), section 7. */
+    uint16_t sent = 0;
+    for (int guard = 0; sent < n - 1 && guard < 100; guard++) {
+        const struct parablend_can_status_t s = last_status();
+        const int credits = (int)s.free_slots - (int)(uint16_t)(sent - s.last_seq);
+        if (credits <= 0) {
+            poll();
+            continue;
+        }
+        sent++;
+        waypoint_deg(sent, wp[sent][0], wp[sent][1], wp[sent][2], wp[sent][3]);
+        poll();
+    }
+    assert_int_equal(sent, n - 1);
+    assert_int_equal(last_status().last_seq, n - 1);
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
+            PARABLEND_CAN_CONTROL_START_MODE_LOCKSTEP_CHOICE);
+    poll();
+    const struct parablend_can_status_t s0 = last_status();
+    assert_int_equal(s0.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    assert_int_equal(s0.lockstep, 1);
+    assert_int_equal(s0.end_of_stream, 1);
+    const unsigned mark = fk.tx_n;
+
+    /* The timer must not tick a lockstep stream (C1). */
+    pb_app_tick(&app);
+    for (unsigned i = mark; i < fk.tx_n; i++) {
+        assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
+    }
+    long syncs = 0;
+    while (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE && syncs < 20000) {
+        sync_frame();
+        poll();
+        syncs++;
+    }
+    assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    assert_int_equal(rejects_since(0, &(struct parablend_can_reject_t){0}), 0);
+
+    /* The same configuration and waypoints (decoded as the device did) straight into the planner. */
+    pb_config_t cfg;
+    pb_planner_t ref;
+    pb_real_t q0[4] = {0, 0, 0, 0};
+    ref_config(&cfg);
+    assert_int_equal(pb_init(&ref, &cfg, q0), PB_OK);
+    for (int k = 1; k < n; k++) {
+        pb_proto_waypoint_t w = {(uint16_t)k, {0, 0, 0, 0}, 0};
+        pb_waypoint_t pw;
+        for (int j = 0; j < 4; j++) {
+            w.q_raw[j] = (int32_t)lround(wp[k][j] * 1e4);
+        }
+        pb_proto_to_waypoint(&w, &pw);
+        assert_int_equal(pb_push(&ref, &pw), PB_OK);
+    }
+    assert_int_equal(pb_end_stream(&ref), PB_OK);
+
+    long ticks = 0;
+    int rc = PB_RUNNING;
+    unsigned i = mark;
+    while (rc != PB_FINISHED) {
+        pb_setpoint_t sp;
+        rc = pb_tick(&ref, &sp);
+        assert_true(rc >= 0);
+        ticks++;
+        for (int j = 0; j < 4; j++) {
+            while (i < fk.tx_n && !(fk.tx[i].id >= ID(SETPOINT_J1) && fk.tx[i].id <= ID(SETPOINT_J4))) {
+                i++;
+            }
+            assert_true(i < fk.tx_n);
+            assert_int_equal(fk.tx[i].id, ID(SETPOINT_J1) + (uint32_t)j); /* J1..J4 in order */
+            pb_proto_sp_joint_t r;
+            assert_int_equal(pb_proto_unpack_sp_joint(j + 1, fk.tx[i].d, fk.tx[i].len, &r), 0);
+            assert_int_equal(r.tick_tag, sp.tick & 7u);
+            assert_int_equal(r.sat, 0);
+            PBT_NEAR(r.pos * 1e-4, sp.q_deg[j], 1e-4);
+            PBT_NEAR(r.vel * 1.5e-3, sp.v_deg_s[j], 1e-3);
+            PBT_NEAR(r.acc * 1.5e-2, sp.a_deg_s2[j], 1e-2);
+            i++;
+        }
+    }
+    assert_int_equal(ticks, syncs); /* one tick per SYNC, FINISHED on the same tick */
+    for (; i < fk.tx_n; i++) { /* no setpoint after the last one */
+        assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
+    }
+    /* The final PROGRESS: last tick and last Seq reached. */
+    struct parablend_can_progress_t p = {0, 0, 0, 0};
+    for (unsigned k = fk.tx_n; k-- > 0u;) {
+        if (fk.tx[k].id == ID(PROGRESS)) {
+            assert_int_equal(parablend_can_progress_unpack(&p, fk.tx[k].d, 8), 0);
+            break;
+        }
+    }
+    assert_int_equal(p.tick, (uint32_t)ticks);
+    assert_int_equal(p.reached_seq, n - 1);
+    printf("app: paper benchmark in lockstep, %ld ticks, %u frames sent\n", ticks, fk.tx_n);
+
+    /* A SYNC after FINISHED is BAD_STATE. */
+    const unsigned m2 = fk.tx_n;
+    struct parablend_can_reject_t rj;
+    sync_frame();
+    poll();
+    assert_int_equal(rejects_since(m2, &rj), 1);
+    assert_int_equal(rj.reason, PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
+}
+
+/* ---- rejects ------------------------------------------------------------ */
+
+/* Snapshot of everything a refused frame must leave alone. */
+typedef struct {
+    uint8_t state, lockstep, eos;
+    uint16_t last_seq;
+    uint32_t free, sp_tick;
+    pb_app_cfg_t active;
+    pb_planner_t pl;
+} snap_t;
+
+static void take(snap_t *s)
+{
+    memset(s, 0, sizeof *s);
+    s->state = app.state;
+    s->lockstep = app.lockstep;
+    s->eos = app.eos;
+    s->last_seq = app.last_seq;
+    s->free = pb_free_slots(&app.pl);
+    s->sp_tick = app.sp_tick;
+    memcpy(&s->active, &app.active, sizeof s->active);
+    memcpy(&s->pl, &app.pl, sizeof s->pl);
+}
+
+/* Sends nothing itself: polls, expects exactly one REJECT with this reason,
+ * and that nothing changed. Returns the REJECT. */
+static struct parablend_can_reject_t expect_reject(uint8_t reason)
+{
+    snap_t a, b;
+    struct parablend_can_reject_t rj;
+    const unsigned mark = fk.tx_n;
+    take(&a);
+    poll();
+    take(&b);
+    assert_int_equal(rejects_since(mark, &rj), 1);
+    assert_int_equal(rj.reason, reason);
+    assert_int_equal(a.state, b.state);
+    assert_int_equal(a.last_seq, b.last_seq);
+    assert_int_equal(a.free, b.free);
+    assert_int_equal(a.sp_tick, b.sp_tick);
+    assert_memory_equal(&a.active, &b.active, sizeof a.active);
+    assert_memory_equal(&a.pl, &b.pl, sizeof a.pl);
+    return rj;
+}
+
+static void to_ready(void)
+{
+    configure();
+    waypoint_deg(0, 0, 0, 0, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_READY_CHOICE);
+}
+
+static void to_running_lockstep(void)
+{
+    to_ready();
+    waypoint_deg(1, 5, 0, 0, 0);
+    waypoint_deg(2, 10, 0, 0, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
+            PARABLEND_CAN_CONTROL_START_MODE_LOCKSTEP_CHOICE);
+    poll();
+    for (int k = 0; k < 10; k++) {
+        sync_frame();
+    }
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    assert_int_equal(app.sp_tick, 10u);
+}
+
+static void test_bad_length(void **state)
+{
+    (void)state;
+    configure();
+    poll();
+    const uint8_t d[8] = {PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION};
+    host_send(ID(CONTROL), d, 2);
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_LENGTH_CHOICE);
+    assert_int_equal(rj.rejected_id, ID(CONTROL));
+    assert_int_equal(rj.info, 3);
+    host_send(ID(SYNC), d, 1);
+    rj = expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_LENGTH_CHOICE);
+    assert_int_equal(rj.info, 0);
+}
+
+static void test_unknown_id(void **state)
+{
+    (void)state;
+    to_running_lockstep();
+    const uint8_t d[8] = {0};
+    host_send(BASE + 0xDu, d, 8);
+    const struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_UNKNOWN_ID_CHOICE);
+    assert_int_equal(rj.rejected_id, BASE + 0xDu);
+    assert_int_equal(rj.info, 0xD);
+    /* Another block and device -> host offsets: ignored, no REJECT. */
+    const unsigned mark = fk.tx_n;
+    host_send(BASE + 0x1Du, d, 8);
+    host_send(ID(STATUS), d, 8);
+    poll();
+    struct parablend_can_reject_t x;
+    assert_int_equal(rejects_since(mark, &x), 0);
+}
+
+static void test_version_mismatch(void **state)
+{
+    (void)state;
+    to_ready();
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION + 1, 0);
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_VERSION_MISMATCH_CHOICE);
+    assert_int_equal(rj.selector, PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE);
+    assert_int_equal(rj.info, PB_PROTO_VERSION);
+    const uint8_t hb[2] = {7, PB_PROTO_VERSION + 1};
+    host_send(ID(HEARTBEAT), hb, 2);
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_VERSION_MISMATCH_CHOICE);
+    /* A stop with a bad version is still carried out (never refused). */
+    const unsigned mark = fk.tx_n;
+    control(PARABLEND_CAN_CONTROL_COMMAND_STOP_CHOICE, 99, 0);
+    poll();
+    assert_int_equal(rejects_since(mark, &rj), 0);
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
+}
+
+static void test_sequence(void **state)
+{
+    (void)state;
+    to_ready();
+    waypoint_deg(1, 5, 0, 0, 0);
+    waypoint_deg(2, 10, 0, 0, 0);
+    poll();
+    assert_int_equal(app.last_seq, 2);
+    waypoint_deg(2, 10, 0, 0, 0); /* duplicate */
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_SEQUENCE_CHOICE);
+    assert_int_equal(rj.seq, 2);
+    assert_int_equal(rj.info, 3);
+    assert_int_equal(rj.selector, 2);
+    waypoint_deg(5, 10, 0, 0, 0); /* gap */
+    rj = expect_reject(PARABLEND_CAN_REJECT_REASON_SEQUENCE_CHOICE);
+    assert_int_equal(rj.info, 3);
+    waypoint_deg(1, 10, 0, 0, 0); /* out of order */
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_SEQUENCE_CHOICE);
+}
+
+static void test_part_order(void **state)
+{
+    (void)state;
+    to_ready();
+    struct parablend_can_waypoint_t m;
+    uint8_t d[8];
+    memset(&m, 0, sizeof m);
+    m.part = 1;
+    m.seq = 1;
+    assert_int_equal(parablend_can_waypoint_pack(d, &m, 8), 8);
+    host_send(ID(WAYPOINT), d, 8);
+    const struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    assert_int_equal(rj.selector, 1);
+    assert_int_equal(rj.info, 0);
+}
+
+static void test_config_while_running(void **state)
+{
+    (void)state;
+    to_running_lockstep();
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_VMAX1_CHOICE, 5.0f, 0);
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_CONFIG_WHILE_MOVING_CHOICE);
+    assert_int_equal(rj.selector, PARABLEND_CAN_CONFIG_ITEM_VMAX1_CHOICE);
+    assert_int_equal(rj.info, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_COMMIT_CHOICE, 0, PB_PROTO_VERSION);
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_CONFIG_WHILE_MOVING_CHOICE);
+}
+
+static void test_waypoint_before_config(void **state)
+{
+    (void)state;
+    waypoint_deg(0, 0, 0, 0, 0);
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
+    assert_int_equal(rj.info, PARABLEND_CAN_STATUS_STATE_IDLE_CHOICE);
+    assert_int_equal(rj.rejected_id, ID(WAYPOINT));
+    waypoint_deg(1, 0, 0, 0, 0);
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
+    /* COMMIT before every item was set once. */
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_RATIO_CHOICE, 0.5f, 0);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_COMMIT_CHOICE, 0, PB_PROTO_VERSION);
+    rj = expect_reject(PARABLEND_CAN_REJECT_REASON_CONFIG_INCOMPLETE_CHOICE);
+    assert_int_equal(rj.info, PARABLEND_CAN_CONFIG_ITEM_RATE_HZ_CHOICE);
+}
+
+static void test_no_free_slot(void **state)
+{
+    (void)state;
+    to_ready();
+    for (uint16_t k = 1; k <= PB_RING_CAP; k++) {
+        waypoint_deg(k, (double)k, 0, 0, 0);
+        poll();
+    }
+    assert_int_equal(last_status().free_slots, 0);
+    assert_int_equal(last_status().last_seq, PB_RING_CAP);
+    waypoint_deg(PB_RING_CAP + 1, 0, 0, 0, 0);
+    const struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_NO_FREE_SLOT_CHOICE);
+    assert_int_equal(rj.seq, PB_RING_CAP + 1);
+}
+
+static void test_bad_value(void **state)
+{
+    (void)state;
+    configure();
+    poll();
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_VMAX2_CHOICE, NAN, 0);
+    struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
+    assert_int_equal(rj.selector, PARABLEND_CAN_CONFIG_ITEM_VMAX2_CHOICE);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_AMAX1_CHOICE, INFINITY, 0);
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_RATE_HZ_CHOICE, 0, 10);
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
+    cfg_item(5, 0, 0); /* a gap in the item table */
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_UNKNOWN_VALUE_CHOICE);
+    /* Qmin >= Qmax only shows at COMMIT, which leaves the active config alone. */
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_QMIN3_CHOICE, 190.0f, 0);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_COMMIT_CHOICE, 0, PB_PROTO_VERSION);
+    rj = expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
+    assert_int_equal(rj.info, PARABLEND_CAN_CONFIG_ITEM_QMIN3_CHOICE);
+    assert_true(app.active.pc.vmax_deg_s[1] == (pb_real_t)VMAX);
+}
+
+static void test_position_limit(void **state)
+{
+    (void)state;
+    to_ready();
+    waypoint_deg(1, 0, 0, 185, 0);
+    const struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_POSITION_LIMIT_CHOICE);
+    assert_int_equal(rj.info, 3);
+}
+
+static void test_busy_and_bad_state_sync(void **state)
+{
+    (void)state;
+    to_running_lockstep();
+    fk.sp_busy = 1; /* the tick's setpoints cannot be queued ... */
+    sync_frame();
+    poll();
+    assert_int_equal(app.sp_tick, 11u);
+    sync_frame(); /* ... so the next SYNC is refused */
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BUSY_CHOICE);
+    fk.sp_busy = 0;
+    poll(); /* the waiting frames go out */
+    assert_int_equal(app.sp_pending, 0);
+    sync_frame();
+    poll();
+    assert_int_equal(app.sp_tick, 12u);
+    /* QUICK_STOP: FAULTED, then SYNC is BAD_STATE. */
+    control(PARABLEND_CAN_CONTROL_COMMAND_QUICK_STOP_CHOICE, 0, 0);
+    poll();
+    assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
+    assert_int_equal(last_status().fault_code, PARABLEND_CAN_STATUS_FAULT_CODE_QUICK_STOP_CHOICE);
+    sync_frame();
+    (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
+    control(PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE, PB_PROTO_VERSION, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
+}
+
+/* Timer mode with more waypoints than slots: the host only sends on credits,
+ * so no waypoint is ever refused, and every Seq is reached. */
+static void test_timer_credits(void **state)
+{
+    (void)state;
+    enum { N = 40 };
+    to_ready();
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
+            PARABLEND_CAN_CONTROL_START_MODE_TIMER_CHOICE);
+    poll();
+    assert_int_equal(last_status().lockstep, 0);
+    uint16_t sent = 0;
+    int max_in_flight = 0;
+    long t = 0;
+    for (; t < 400000 && app.state != PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE; t++) {
+        const struct parablend_can_status_t s = last_status();
+        const int credits = (int)s.free_slots - (int)(uint16_t)(sent - s.last_seq);
+        if (credits > 0 && sent < N) {
+            sent++;
+            waypoint_deg(sent, (sent & 1u) ? 2.0 : 0.0, 0.5 * sent, 0, -0.25 * sent);
+            if (sent == N) {
+                control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+            }
+        }
+        const int in_flight = (int)(uint16_t)(sent - app.reached_seq);
+        max_in_flight = in_flight > max_in_flight ? in_flight : max_in_flight;
+        poll();
+        pb_app_tick(&app);
+        if (fk.tx_n > TX_CAP - 64u) {
+            fk.tx_n = 0; /* the log would overflow (~60 s of motion): restart it, re-announce STATUS; reject_count below covers the dropped part */
+            pb_app_tick(&app);
+            app.status_due = 1u;
+            poll();
+        }
+    }
+    struct parablend_can_reject_t rj;
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    assert_int_equal(rejects_since(0, &rj), 0);
+    assert_int_equal(app.reject_count, 0);
+    assert_int_equal(app.reached_seq, N);
+    assert_true(max_in_flight <= PB_RING_CAP);
+    assert_true(app.held_q[1] == app.pl.pos_deg[1]);
+}
+
+/* With a clock and HB_TIMEOUT_MS set, silence in RUNNING faults the device. */
+static uint32_t fake_now;
+static uint32_t fk_now(void *ctx)
+{
+    (void)ctx;
+    return fake_now;
+}
+
+static void test_heartbeat_timeout(void **state)
+{
+    (void)state;
+    app.port.now_us = fk_now;
+    fake_now = 1000u;
+    configure();
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 100);
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_COMMIT_CHOICE, 0, PB_PROTO_VERSION);
+    waypoint_deg(0, 0, 0, 0, 0);
+    waypoint_deg(1, 5, 0, 0, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    const uint8_t hb[2] = {1, PB_PROTO_VERSION};
+    for (int k = 0; k < 5; k++) { /* heartbeats every 50 ms keep it alive */
+        fake_now += 50000u;
+        host_send(ID(HEARTBEAT), hb, 2);
+        poll();
+        pb_app_tick(&app);
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    fake_now += 100001u;
+    pb_app_tick(&app);
+    assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
+    assert_int_equal(last_status().fault_code, PARABLEND_CAN_STATUS_FAULT_CODE_HEARTBEAT_TIMEOUT_CHOICE);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_paper_lockstep, setup),
+        cmocka_unit_test_setup(test_bad_length, setup),
+        cmocka_unit_test_setup(test_unknown_id, setup),
+        cmocka_unit_test_setup(test_version_mismatch, setup),
+        cmocka_unit_test_setup(test_sequence, setup),
+        cmocka_unit_test_setup(test_part_order, setup),
+        cmocka_unit_test_setup(test_config_while_running, setup),
+        cmocka_unit_test_setup(test_waypoint_before_config, setup),
+        cmocka_unit_test_setup(test_no_free_slot, setup),
+        cmocka_unit_test_setup(test_bad_value, setup),
+        cmocka_unit_test_setup(test_position_limit, setup),
+        cmocka_unit_test_setup(test_busy_and_bad_state_sync, setup),
+        cmocka_unit_test_setup(test_timer_credits, setup),
+        cmocka_unit_test_setup(test_heartbeat_timeout, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
+
+#else
+int main(void)
+{
+    printf("test_app: PB_JOINTS != 4, the protocol carries 4 joints: nothing to test\n");
+    return 0;
+}
+#endif
