@@ -108,6 +108,20 @@ $(BUILD)/host/cli/%.o: firmware/cli/%.c $(MAKEFILE_DEPS)
 $(PLAN_BIN): $(CLI_OBJS) $(host_LIB)
 	$(CC) $(host_FLAGS) -o $@ $^ -lm
 
+# Linux SocketCAN firmware (firmware/ports/linux: port, timerfd tick source,
+# main loop), host only, linked against the host core. Objects go to
+# build/host/fw/ so the -include of *.d at the end picks up their deps.
+FW_LINUX_SRCS := $(wildcard firmware/ports/linux/*.c)
+FW_LINUX_OBJS := $(FW_LINUX_SRCS:firmware/ports/linux/%.c=$(BUILD)/host/fw/%.o)
+FW_BIN        := $(BUILD)/host/parablend-fw
+
+$(BUILD)/host/fw/%.o: firmware/ports/linux/%.c $(MAKEFILE_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(WARN) $(host_FLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(FW_BIN): $(FW_LINUX_OBJS) $(host_LIB)
+	$(CC) $(host_FLAGS) -o $@ $^ -lm
+
 # Benchmark driver (tests/bench/bench_core.c), linked against the host core.
 BENCH_BIN := $(BUILD)/host/bench_core
 
@@ -223,7 +237,7 @@ all: build
 
 # Everything `make` builds, without printing the size table.
 build: host cross
-host: $(PLAN_BIN) $(host_LIB)
+host: $(PLAN_BIN) $(FW_BIN) $(host_LIB)  # FW_BIN: firmware/ports/linux
 cross: $(CROSS_LIBS)
 
 size: $(CROSS_LIBS)

@@ -5,7 +5,7 @@
 #   tools/check-no-heap.sh [BUILD_DIR]     (default: build)
 #
 # Objects are found by the Makefile's layout: BUILD/<variant>/core/*.o and
-# BUILD/<variant>/cli/*.o. Each is read with the nm of its own architecture
+# BUILD/<variant>/cli/*.o, BUILD/host/fw/*.o (the Linux port). Each is read with the nm of its own architecture
 # (from the ELF header), so cross objects are read by the cross nm.
 set -euo pipefail
 
@@ -22,7 +22,7 @@ nm_for() {
     esac
 }
 
-mapfile -t objs < <(find "$build" -type f \( -path '*/core/*.o' -o -path '*/cli/*.o' \) 2>/dev/null | sort)
+mapfile -t objs < <(find "$build" -type f \( -path '*/core/*.o' -o -path '*/cli/*.o' -o -path '*/fw/*.o' \) 2>/dev/null | sort)
 if [ ${#objs[@]} -eq 0 ]; then
     echo "check-no-heap: no firmware objects under $build/ (build first)" >&2
     exit 1

@@ -1,0 +1,181 @@
+/// parablend-fw: the CAN device application (parablend/app.h) on Linux
+/// SocketCAN, for vcan tests and PC-based controllers.
+///
+///   parablend-fw --channel vcan0 [--lockstep] [--base 0x100] [--rate HZ]
+///
+/// Timer loop (default): a timerfd at the servo rate; each wake-up drains
+/// RX (pb_app_poll) and calls pb_app_tick once per expiration, so a late
+/// wake-up catches up and the missed deadlines are counted.
+/// Lockstep loop (--lockstep): blocks in poll() on the CAN socket and the
+/// timerfd; a readable socket means pb_app_poll (SYNC frames tick the
+/// motion there, app.h C1), a timer expiration means pb_app_tick
+/// (housekeeping: STATUS/PROGRESS periods, retries, heartbeat).
+/// Either loop serves both StartModes; they differ in which wakes it.
+///
+/// Without --rate the timer follows the committed RateHz (1000 Hz before a
+/// COMMIT). Stops on SIGINT/SIGTERM, printing the timing statistics on stderr.
+/// No heap.
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "parablend/app.h"
+#include "port_socketcan.h"
+#include "tick_timerfd.h"
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static const char *state_name(int s)
+{
+    static const char *const names[] = {"IDLE", "CONFIGURED", "READY", "RUNNING",
+                                        "STOPPING", "FINISHED", "FAULTED"};
+    return (s >= 0 && s < 7) ? names[s] : "?";
+}
+
+static int usage(void)
+{
+    fprintf(stderr, "usage: parablend-fw --channel IFACE [--lockstep] [--base 0x100] [--rate HZ]\n");
+    return 2;
+}
+
+static int parse_u32(const char *s, unsigned long lo, unsigned long hi, uint32_t *out)
+{
+    char *end = NULL;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) return -1;
+    *out = (uint32_t)v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *channel = NULL;
+    int lockstep = 0;
+    uint32_t base = 0x100u, rate = 0u;
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--lockstep") == 0) {
+            lockstep = 1;
+        } else if (strcmp(a, "--channel") == 0 && i + 1 < argc) {
+            channel = argv[++i];
+        } else if (strcmp(a, "--base") == 0 && i + 1 < argc) {
+            if (parse_u32(argv[++i], 0u, 0x7FFu, &base) != 0 || !pb_proto_base_ok(base)) {
+                fprintf(stderr, "parablend-fw: bad --base '%s' (a multiple of 0x10 in 0x010..0x6F0, not 0x080)\n", argv[i]);
+                return 2;
+            }
+        } else if (strcmp(a, "--rate") == 0 && i + 1 < argc) {
+            if (parse_u32(argv[++i], 50u, 20000u, &rate) != 0) {
+                fprintf(stderr, "parablend-fw: bad --rate '%s' (50..20000 Hz)\n", argv[i]);
+                return 2;
+            }
+        } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage();
+            return 0;
+        } else {
+            return usage();
+        }
+    }
+    if (channel == NULL) return usage();
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0; /* no SA_RESTART: poll()/read() return EINTR */
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    static pb_sc_t sc;
+    static pb_app_t app;
+    static pb_tick_t tk;
+    pb_port_t port;
+
+    int rc = pb_sc_open(&sc, channel, base);
+    if (rc == -ENODEV) {
+        fprintf(stderr, "parablend-fw: %s: no such CAN interface\n", channel);
+        return 1;
+    }
+    if (rc == -EAFNOSUPPORT) {
+        fprintf(stderr, "parablend-fw: %s: no CAN support in this kernel (try tools/with-vcan.sh)\n", channel);
+        return 1;
+    }
+    if (rc != 0) {
+        fprintf(stderr, "parablend-fw: %s: %s\n", channel, strerror(-rc));
+        return 1;
+    }
+    pb_sc_port(&sc, &port);
+    if (pb_app_init(&app, &port, base) != PB_OK) {
+        fprintf(stderr, "parablend-fw: pb_app_init failed (base 0x%03X)\n", (unsigned)base);
+        pb_sc_close(&sc);
+        return 1;
+    }
+    uint32_t cur_rate = rate != 0u ? rate : 1000u;
+    rc = pb_tick_open(&tk, cur_rate);
+    if (rc != 0) {
+        fprintf(stderr, "parablend-fw: timerfd: %s\n", strerror(-rc));
+        pb_sc_close(&sc);
+        return 1;
+    }
+    fprintf(stderr, "parablend-fw: %s base 0x%03X, %s loop, %u Hz%s\n", channel, (unsigned)base,
+            lockstep ? "lockstep" : "timer", (unsigned)cur_rate, rate != 0u ? "" : " (follows RateHz)");
+
+    int state = app.state, exit_rc = 0;
+    fprintf(stderr, "parablend-fw: state %s\n", state_name(state));
+    while (!g_stop) {
+        int64_t n;
+        int rx = 1;
+        if (lockstep) {
+            n = pb_tick_wait_fd(&tk, sc.fd, 100, &rx);
+        } else {
+            n = pb_tick_wait(&tk);
+        }
+        if (n == -EINTR) continue;
+        if (n < 0) {
+            fprintf(stderr, "parablend-fw: wait: %s\n", strerror((int)-n));
+            exit_rc = 1;
+            break;
+        }
+        if (rx) pb_app_poll(&app);
+        for (int64_t i = 0; i < n; i++) pb_app_tick(&app);
+
+        if (app.state != state) {
+            state = app.state;
+            fprintf(stderr, "parablend-fw: state %s%s, fault code %u\n", state_name(state),
+                    app.lockstep ? " (lockstep)" : "", (unsigned)app.fault);
+        }
+        /* Follow the committed RateHz (CONFIG is refused while moving). */
+        if (rate == 0u && app.cfg_valid && app.active.pc.rate_hz != cur_rate) {
+            rc = pb_tick_set_rate(&tk, app.active.pc.rate_hz);
+            if (rc != 0) {
+                fprintf(stderr, "parablend-fw: timerfd: %s\n", strerror(-rc));
+                exit_rc = 1;
+                break;
+            }
+            cur_rate = app.active.pc.rate_hz;
+            fprintf(stderr, "parablend-fw: timer now %u Hz\n", (unsigned)cur_rate);
+        }
+    }
+
+    fprintf(stderr,
+            "parablend-fw: stopped: state %s, %llu timer ticks at %u Hz, %llu missed in %llu late "
+            "wake-ups, worst latency %.1f us, mean %.1f us\n",
+            state_name(app.state), (unsigned long long)tk.ticks, (unsigned)cur_rate,
+            (unsigned long long)tk.misses, (unsigned long long)tk.late_waits,
+            (double)tk.worst_lat_ns / 1000.0,
+            tk.waits != 0u ? (double)tk.sum_lat_ns / 1000.0 / (double)tk.waits : 0.0);
+    pb_tick_close(&tk);
+    pb_sc_close(&sc);
+    return exit_rc;
+}
