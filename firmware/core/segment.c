@@ -433,14 +433,14 @@ static pb_kin_t sign_kin(pb_kin_t k, pb_real_t sign)
     return k;
 }
 
-pb_kin_t pb_seg_eval_tick(const pb_seg_t *seg, pb_real_t ratio, uint32_t tick, pb_real_t dt_s)
+/// The five pieces, given the time since the segment's start (u0) and since
+/// each boundary b1..b3 (u1..u3); the first negative one picks the piece.
+static pb_kin_t eval_pieces(const pb_seg_t *seg, pb_real_t ratio, pb_real_t u0, pb_real_t u1,
+                            pb_real_t u2, pb_real_t u3)
 {
     pb_kin_t k;
-    const pb_real_t u1 = since(tick, seg->k1, seg->f1_s, dt_s);
-    const pb_real_t u2 = since(tick, seg->k2, seg->f2_s, dt_s);
-    const pb_real_t u3 = since(tick, seg->k3, seg->f3_s, dt_s);
     if (u1 < PB_R(0.0)) {
-        k.s_deg = seg->us_deg_s * since(tick, 0u, PB_R(0.0), dt_s);
+        k.s_deg = seg->us_deg_s * u0;
         k.v_deg_s = seg->us_deg_s;
         k.a_deg_s2 = PB_R(0.0);
     } else if (u2 < PB_R(0.0)) {
@@ -457,23 +457,14 @@ pb_kin_t pb_seg_eval_tick(const pb_seg_t *seg, pb_real_t ratio, uint32_t tick, p
     return sign_kin(k, seg->sign);
 }
 
+pb_kin_t pb_seg_eval_tick(const pb_seg_t *seg, pb_real_t ratio, uint32_t tick, pb_real_t dt_s)
+{
+    return eval_pieces(seg, ratio, since(tick, 0u, PB_R(0.0), dt_s),
+                       since(tick, seg->k1, seg->f1_s, dt_s), since(tick, seg->k2, seg->f2_s, dt_s),
+                       since(tick, seg->k3, seg->f3_s, dt_s));
+}
+
 pb_kin_t pb_seg_eval(const pb_seg_t *seg, pb_real_t ratio, pb_real_t t_s)
 {
-    pb_kin_t k;
-    if (t_s < seg->b1_s) {
-        k.s_deg = seg->us_deg_s * t_s;
-        k.v_deg_s = seg->us_deg_s;
-        k.a_deg_s2 = PB_R(0.0);
-    } else if (t_s < seg->b2_s) {
-        k = pb_trans_eval(ratio, seg->us_deg_s, seg->c_deg_s, seg->t1_s, t_s - seg->b1_s);
-        k.s_deg += seg->s1_deg;
-    } else if (t_s < seg->b3_s) {
-        k.s_deg = seg->s2_deg + seg->c_deg_s * (t_s - seg->b2_s);
-        k.v_deg_s = seg->c_deg_s;
-        k.a_deg_s2 = PB_R(0.0);
-    } else {
-        k = pb_trans_eval(ratio, seg->c_deg_s, seg->ue_deg_s, seg->t2_s, t_s - seg->b3_s);
-        k.s_deg += seg->s3_deg;
-    }
-    return sign_kin(k, seg->sign);
+    return eval_pieces(seg, ratio, t_s, t_s - seg->b1_s, t_s - seg->b2_s, t_s - seg->b3_s);
 }

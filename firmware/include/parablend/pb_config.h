@@ -50,16 +50,4 @@ typedef double pb_real_t;
 #define PB_TICK_REL PB_R(0.0)
 #endif
 
-/// Internal invariant check; the user may redefine it (e.g. to a fault handler).
-#ifndef PB_ASSERT
-#define PB_ASSERT(x) ((void)0)
-#endif
-
-/// Private functions are static in the library and visible to the unit tests.
-#ifdef PB_EXPOSE_PRIVATE
-#define PB_PRIVATE
-#else
-#define PB_PRIVATE static
-#endif
-
 #endif
