@@ -37,7 +37,8 @@
 #   make stm32f4    the board image and its flash/RAM use      (mk/stm32f4.mk)
 #   make demo       tools/deps.sh, all, then the paper's benchmark over vcan
 #                   (planned, run, verified, plotted, compared) into build/demo
-#   make compare    ours beside cubicpolytraj, trapveltraj and Ruckig
+#   make compare    ours beside cubicpolytraj, trapveltraj, Ruckig and, on
+#                   issue 11's dense A* paths, justblend
 #   make deps       tools/deps.sh: the Debian packages and .venv
 #   make clean      remove build/ (make distclean also removes .venv)
 #
@@ -100,10 +101,13 @@ demo:
 	bash tools/with-vcan.sh -- $(PY) -m parablend demo --plan $(PLAN_BIN) --fw $(FW_BIN) --out $(BUILD)/demo
 
 # Our planner beside cubicpolytraj, trapveltraj and Ruckig (parablend.dev.compare):
-# the paper case, then 100 seeded random cases (about 3 minutes on 2 cores).
+# the paper case (ours from the C CLI), 100 seeded random cases, then issue 11's
+# dense-path table beside justblend (about 4 minutes on 2 cores). The C CLI is
+# built after deps.sh, which may install its compiler.
 compare:
 	bash tools/deps.sh
-	$(PY) -m parablend compare --cases 100 --seed 1
+	$(MAKE) --no-print-directory host
+	$(PY) -m parablend compare --cases 100 --seed 1 --plan $(PLAN_BIN) --dense
 
 deps:
 	bash tools/deps.sh

@@ -1,6 +1,6 @@
 """Our planner beside the planners users would pick instead, on the same waypoints.
 
-``python -m parablend compare [--cases N --seed S] [--plan build/host/parablend-plan]``
+``python -m parablend compare [--cases N --seed S] [--plan build/host/parablend-plan] [--dense]``
 
 Why: the paper compares with MATLAB's cubicpolytraj only, and reports
 times that its own limits do not allow (docs/algorithm.md sec. 5); this
@@ -30,9 +30,29 @@ Without --cases: the paper case (formula (2), tests/vectors/paper_formula2.csv,
 10 deg/s, 20 deg/s^2, r 0.8, 1 kHz). With --cases N: also N seeded random
 cases (parablend.dev.bench.random_case): per method the mean and the worst of
 T/LB, peak jerk and RMS jerk, the violations, and the worst overshoot.
+
+With --dense (needs --plan): issue 11's dense paths, the waypoints a grid
+planner gives. Rows: parablend.dev.astar's scenario at the grid steps of
+bench.ASTAR_STEPS_DEG (5, 2.5, 1, 0.5 deg; same start, goal and box), and
+bench's straight line of 1,000 steps of 0.25 deg, with the limits bench
+uses for them. Methods: ours (the C CLI, every waypoint exact); ours with
+``--tolerance`` = the grid step, run only when the CLI's --help offers it
+(until then the row says n/a: no number stands for a planner that does not
+exist yet); justblend's trapezoid and S-curve with blended corners, blend
+radius = the grid step (parablend.baselines.justblend_blend); Ruckig at rest
+at every waypoint. The S-curve and Ruckig get our peak sampled jerk, per
+joint, as above. Per row and method: waypoints, T_s, T over the
+exact-waypoint lower bound of our family (a method that cuts corners, or
+uses the full amax, can go below 1: the bound is of exact waypoints), the
+largest distance of a sample from the waypoint polyline and the farthest an
+inner waypoint is passed (parablend.verify.polyline, deg), the samples
+beyond vmax or amax, and the peak sampled jerk.
 """
 import argparse
+import os
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -41,11 +61,13 @@ from parablend import reference
 from parablend.baselines import cubicpolytraj as cubic
 from parablend.baselines import trapveltraj as trap
 from parablend.baselines.motion import Samples, sample
+from parablend.baselines.justblend_blend import justblend_motion
 from parablend.baselines.ruckig_otg import RuckigError, ruckig_segments
-from parablend.dev import bench
-from parablend.exits import EXIT_OK, EXIT_USAGE
+from parablend.dev import astar, bench
+from parablend.exits import EXIT_ERROR, EXIT_OK, EXIT_USAGE
 from parablend.io.trajectory_csv import read_trajectory
 from parablend.io.waypoint_csv import read_waypoints
+from parablend.verify import polyline
 from parablend.verify.bound import lower_bound
 
 OURS = "parablend (ours)"
@@ -75,6 +97,14 @@ def sampled_jerk(s):
     return np.diff(s.a, axis=0) / np.diff(s.t)[:, None]
 
 
+def peak_jerk(s):
+    """Per joint, the largest sampled |jerk| of s (a joint that never jerks
+    gets the largest of the others): the jerk limit the jerk-limited
+    baselines are given, so that they are compared at our jerk."""
+    jerk = np.max(np.abs(sampled_jerk(s)), axis=0)
+    return np.where(jerk > 0, jerk, np.max(jerk))
+
+
 def run_methods(wp, lim, plan=None):
     """{method: Samples or an error string}, all sampled at lim["rate"]."""
     vmax, amax, rate = lim["vmax"], lim["amax"], lim["rate"]
@@ -86,8 +116,7 @@ def run_methods(wp, lim, plan=None):
             out[f"cubic {rule.replace('slopes', 'slope')}-v, {tag}"] = sample(cubic.cubicpolytraj(wp, T, rule), rate)
     out["trapvel, v"] = sample(trap.trapveltraj(wp, vmax, None, "vmax"), rate)
     out["trapvel, v+a"] = sample(trap.trapveltraj(wp, vmax, amax, "both"), rate)
-    jerk = np.max(np.abs(sampled_jerk(mine)), axis=0)
-    jerk = np.where(jerk > 0, jerk, np.max(jerk))
+    jerk = peak_jerk(mine)
     idx = np.round(mine.waypoint_times_s * rate).astype(int)
     via = mine.v[idx]
     for name, vel in (("ruckig via-v", via), ("ruckig rest", np.zeros_like(via))):
@@ -112,14 +141,22 @@ def overshoot_deg(s, wp):
     return max(worst, 0.0)
 
 
+def limit_violations(s, lim):
+    """(over_v, over_a): samples x joints of s beyond vmax, amax (relative LIMIT_RTOL)."""
+    n = s.q.shape[1]
+    vmax = np.broadcast_to(np.asarray(lim["vmax"], dtype=float), (n,))
+    amax = np.broadcast_to(np.asarray(lim["amax"], dtype=float), (n,))
+    return (int(np.sum(np.abs(s.v) > vmax * (1 + LIMIT_RTOL))),
+            int(np.sum(np.abs(s.a) > amax * (1 + LIMIT_RTOL))))
+
+
 def metrics(s, wp, lim, bounds):
     """The measures of the module doc for one method's Samples."""
     n = wp.shape[1]
-    vmax = np.broadcast_to(np.asarray(lim["vmax"], dtype=float), (n,))
-    amax = np.broadcast_to(np.asarray(lim["amax"], dtype=float), (n,))
     jerk = sampled_jerk(s)
     total = float(s.t[-1])
     lb, lb1 = bounds
+    over_v, over_a = limit_violations(s, lim)
     return {
         "total_s": total,
         "t_lb": total / lb if lb > 0 else 1.0,
@@ -128,8 +165,8 @@ def metrics(s, wp, lim, bounds):
         "peak_a": np.max(np.abs(s.a), axis=0),
         "peak_jerk": np.max(np.abs(jerk), axis=0) if len(jerk) else np.zeros(n),
         "rms_jerk": float(np.sqrt(np.mean(jerk ** 2))) if len(jerk) else 0.0,
-        "over_v": int(np.sum(np.abs(s.v) > vmax * (1 + LIMIT_RTOL))),
-        "over_a": int(np.sum(np.abs(s.a) > amax * (1 + LIMIT_RTOL))),
+        "over_v": over_v,
+        "over_a": over_a,
         "overshoot": overshoot_deg(s, wp),
         "waypoint_times_s": s.waypoint_times_s,
     }
@@ -221,13 +258,114 @@ def format_random_table(agg, n_cases, seed):
     return "\n".join(lines)
 
 
+# --- dense paths (issue 11) -------------------------------------------------
+
+OURS_TOL = "ours, tolerance = grid step"
+JB_TRAP, JB_SCURVE = "justblend trapezoid", "justblend s-curve"
+RUCKIG_REST = "ruckig rest"
+DENSE_METHODS = (OURS, OURS_TOL, JB_TRAP, JB_SCURVE, RUCKIG_REST)
+NO_TOLERANCE = "n/a (no --tolerance yet)"
+
+
+def dense_rows():
+    """(label, waypoints, limits, grid step deg) of issue 11's table: the A*
+    scenario of parablend.dev.astar at bench.ASTAR_STEPS_DEG, and bench's
+    straight line (its step is its grid step)."""
+    rows = [(f"A* {h:g} deg", astar.scenario_path(h), bench.ASTAR_LIMITS, h) for h in bench.ASTAR_STEPS_DEG]
+    rows.append((f"line {bench.LINE['step_deg']:g} deg", bench.straight_line(), bench.LINE, bench.LINE["step_deg"]))
+    return rows
+
+
+def has_tolerance(plan):
+    """Whether the C CLI's --help offers --tolerance."""
+    res = subprocess.run([plan, "--help"], capture_output=True, check=False)
+    return b"--tolerance" in res.stdout + res.stderr
+
+
+def ours_with_tolerance(plan, wp_csv, lim, tolerance_deg):
+    """Samples of the C CLI planning with --tolerance (scalar limits)."""
+    args = [x for k in ("vmax", "amax", "ratio", "rate") for x in (f"--{k}", f"{lim[k]:.17g}")]
+    res = subprocess.run([plan, *args, "--tolerance", f"{tolerance_deg:.17g}", wp_csv], capture_output=True,
+                         check=False)
+    if res.returncode != 0:
+        raise RuntimeError(f"{plan} --tolerance: exit {res.returncode}: {res.stderr.decode().strip()}")
+    traj = read_trajectory(res.stdout)
+    return Samples(traj.t, traj.q, traj.v, traj.a, np.array([0.0, traj.t[-1]]))
+
+
+def run_dense_methods(wp, lim, step_deg, plan, wp_csv, tolerance):
+    """{method: Samples, or a string: why there is none} for one dense row."""
+    out = {OURS: ours(wp, dict(lim, wp_csv=wp_csv), plan)}
+    out[OURS_TOL] = ours_with_tolerance(plan, wp_csv, lim, step_deg) if tolerance else NO_TOLERANCE
+    jerk = peak_jerk(out[OURS])
+    for name, jmax in ((JB_TRAP, None), (JB_SCURVE, jerk)):
+        try:
+            out[name] = sample(justblend_motion(wp, lim["vmax"], lim["amax"], step_deg, jmax, name), lim["rate"])
+        except ValueError as exc:  # justblend.ValidationError
+            out[name] = f"failed: {exc}"
+    try:
+        out[RUCKIG_REST] = sample(ruckig_segments(wp, np.zeros_like(wp), lim["vmax"], lim["amax"], jerk,
+                                                  RUCKIG_REST), lim["rate"])
+    except RuckigError as exc:
+        out[RUCKIG_REST] = f"failed: {exc}"
+    return out
+
+
+def dense_metrics(s, wp, lim, bound_s):
+    """Time, time / bound, the largest distance of a sample from the waypoint
+    polyline, the farthest an inner waypoint is passed, the limit violations."""
+    over_v, over_a = limit_violations(s, lim)
+    passes = polyline.waypoint_pass_deg(s.q, wp[1:-1]) if len(wp) > 2 else np.zeros(1)
+    return {"total_s": float(s.t[-1]), "t_lb": float(s.t[-1]) / bound_s,
+            "dev_deg": float(np.max(polyline.distance_to_polyline(s.q, wp))),
+            "pass_deg": float(np.max(passes)), "over_v": over_v, "over_a": over_a,
+            "peak_jerk": float(np.max(np.abs(sampled_jerk(s))))}
+
+
+def dense_table(plan):
+    """The lines of issue 11's dense-path table, planned by the C CLI plan."""
+    tolerance = has_tolerance(plan)
+    a, line = bench.ASTAR_LIMITS, bench.LINE
+    lines = [f"dense paths (issue 11): A* of parablend.dev.astar (weighted 1.5), vmax {a['vmax']:g}, "
+             f"amax {a['amax']:g}, r {a['ratio']:g}, {a['rate']:g} Hz; line: {line['n']} steps of "
+             f"{line['step_deg']:g} deg, vmax {line['vmax']:g}, amax {line['amax']:g}, r {line['ratio']:g}, "
+             f"{line['rate']:g} Hz",
+             "T/LB: over the exact-waypoint lower bound (parablend.verify.bound, our family at r); dev: largest "
+             "distance of a sample from the waypoint polyline, deg; pass: farthest an inner waypoint is passed "
+             "(chords between samples), deg; limits: samples x joints beyond vmax, amax; jerk: largest sampled "
+             "|jerk| (as above), deg/s^3; justblend blend radius "
+             "and our tolerance = the grid step; justblend s-curve and ruckig at our peak jerk",
+             f"{'row':<15} {'wps':>5} {'method':<28} {'T_s':>8} {'T/LB':>6} {'dev':>7} {'pass':>7} "
+             f"{'limits':>8} {'jerk':>9}"]
+    with tempfile.TemporaryDirectory() as tmp:
+        wp_csv = os.path.join(tmp, "wp.csv")
+        for label, wp, lim, step in dense_rows():
+            bench.write_waypoints(wp_csv, wp)
+            bound_s, _ = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
+            for name, s in run_dense_methods(wp, lim, step, plan, wp_csv, tolerance).items():
+                head = f"{label:<15} {len(wp):>5} {name:<28}"
+                if isinstance(s, str):
+                    lines.append(f"{head} {s}")
+                    continue
+                m = dense_metrics(s, wp, lim, bound_s)
+                held = "held" if m["over_v"] == m["over_a"] == 0 else f"{m['over_v']}v {m['over_a']}a"
+                lines.append(f"{head} {m['total_s']:>8.3f} {m['t_lb']:>6.3f} {m['dev_deg']:>7.4f} "
+                             f"{m['pass_deg']:>7.4f} {held:>8} {m['peak_jerk']:>9.0f}")
+    return lines
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="python -m parablend compare", description=__doc__.split("\n")[0])
     ap.add_argument("--cases", type=int, default=0, help="random cases (0: the paper case only)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the random set")
     ap.add_argument("--plan", default=None, help="use this C CLI for our profile of the paper case "
                                                  "(default: the numpy reference)")
+    ap.add_argument("--dense", action="store_true", help="also issue 11's dense-path table (A* paths, a "
+                    "1,000-waypoint line), ours planned by the C CLI of --plan")
     args = ap.parse_args(argv)
+    if args.dense and not (args.plan and os.access(args.plan, os.X_OK)):
+        print("parablend compare: --dense needs --plan with the C CLI (make host)", file=sys.stderr)
+        return EXIT_USAGE
     start = time.monotonic()
     try:
         _, lim, results, bounds = paper_case(args.plan)
@@ -240,6 +378,13 @@ def main(argv):
     if args.cases > 0:
         print()
         print(format_random_table(random_set(args.cases, args.seed), args.cases, args.seed))
+    if args.dense:
+        print()
+        try:
+            print("\n".join(dense_table(args.plan)))
+        except RuntimeError as exc:
+            print(f"parablend compare: {exc}", file=sys.stderr)
+            return EXIT_ERROR
     print(f"({time.monotonic() - start:.1f} s)")
     return EXIT_OK
 
