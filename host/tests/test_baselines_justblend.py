@@ -8,7 +8,9 @@ baselines. justblend is pinned in host/requirements.txt, as Ruckig is, so
 `make test` installs it and these tests always run.
 """
 import os
+import subprocess
 import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -118,18 +120,21 @@ def test_s_curve_slower_than_the_trapezoid_and_jerk_held_on_the_legs():
     assert np.max(np.abs(np.diff(a, axis=0)) / np.diff(t)[:, None]) <= JMAX * (1 + 1e-6)
 
 
+def c_plan():
+    plan = os.path.join(HOST, "..", "build", "host", "parablend-plan")
+    if not os.access(plan, os.X_OK):
+        pytest.fail(f"{plan} is missing: run `make`", pytrace=False)
+    return plan
+
+
 def test_dense_row_of_compare_with_the_c_planner():
     # One row of the dense table (the 5-deg A* path), with the C planner:
     # ours passes every waypoint exactly and is no faster than the bound; the
     # tolerance column runs the planner with --tolerance only if its --help
     # offers it, and says so otherwise.
-    plan = os.path.join(HOST, "..", "build", "host", "parablend-plan")
-    if not os.access(plan, os.X_OK):
-        pytest.fail(f"{plan} is missing: run `make`", pytrace=False)
+    plan = c_plan()
     label, wp, lim, step = compare.dense_rows()[0]
     assert label == "A* 5 deg"
-    import subprocess
-    import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         wp_csv = os.path.join(tmp, "wp.csv")
         bench.write_waypoints(wp_csv, wp)
@@ -144,6 +149,27 @@ def test_dense_row_of_compare_with_the_c_planner():
     for name in (compare.JB_TRAP, compare.JB_SCURVE, compare.RUCKIG_REST):
         m = compare.dense_metrics(out[name], wp, lim, bound_s)
         assert m["over_v"] == m["over_a"] == 0, name
+
+
+def test_the_tolerance_column_calls_the_planner_with_tolerance():
+    # Today's planner refuses --tolerance, and the column's code path says so;
+    # once it offers it (issue 11), the same call must give a motion from the
+    # first to the last waypoint, every tick within the tolerance of the
+    # polyline, every limit held.
+    plan = c_plan()
+    _, wp, lim, step = compare.dense_rows()[2]  # the 1-deg A* path
+    with tempfile.TemporaryDirectory() as tmp:
+        wp_csv = os.path.join(tmp, "wp.csv")
+        bench.write_waypoints(wp_csv, wp)
+        if not compare.has_tolerance(plan):
+            with pytest.raises(RuntimeError, match="--tolerance"):
+                compare.ours_with_tolerance(plan, wp_csv, lim, step)
+            return
+        s = compare.ours_with_tolerance(plan, wp_csv, lim, step)
+    assert np.allclose(s.q[0], wp[0], atol=1e-6) and np.allclose(s.q[-1], wp[-1], atol=1e-6)
+    assert np.max(polyline.distance_to_polyline(s.q, wp)) <= step + 1e-9
+    assert polyline.passes_waypoints(s.q, wp, step)
+    assert compare.limit_violations(s, lim) == (0, 0)
 
 
 def test_dense_needs_the_c_planner(capsys):

@@ -296,7 +296,12 @@ def ours_with_tolerance(plan, wp_csv, lim, tolerance_deg):
 def run_dense_methods(wp, lim, step_deg, plan, wp_csv, tolerance):
     """{method: Samples, or a string: why there is none} for one dense row."""
     out = {OURS: ours(wp, dict(lim, wp_csv=wp_csv), plan)}
-    out[OURS_TOL] = ours_with_tolerance(plan, wp_csv, lim, step_deg) if tolerance else NO_TOLERANCE
+    out[OURS_TOL] = NO_TOLERANCE
+    if tolerance:
+        try:
+            out[OURS_TOL] = ours_with_tolerance(plan, wp_csv, lim, step_deg)
+        except RuntimeError as exc:
+            out[OURS_TOL] = f"failed: {exc}"
     jerk = peak_jerk(out[OURS])
     for name, jmax in ((JB_TRAP, None), (JB_SCURVE, jerk)):
         try:
