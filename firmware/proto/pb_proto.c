@@ -29,7 +29,7 @@ uint32_t pb_proto_dbc_id(uint32_t base, uint32_t can_id)
  * the generated code has it (float), so r below is exactly what the generated
  * encoder computes. The four SETPOINT_Jn messages share one layout, so J1's
  * scaling functions serve all of them. */
-#define PB_PROTO_SAT(name, sig, raw_max)                                                           \
+#define PB_PROTO_SAT(name, sig, raw_min, raw_max)                                                  \
     static int32_t name(float x, uint8_t *sat)                                                     \
     {                                                                                              \
         const float r = roundf(x / parablend_can_setpoint_j1_##sig##_decode(1));                   \
@@ -41,16 +41,16 @@ uint32_t pb_proto_dbc_id(uint32_t base, uint32_t can_id)
             *sat = 1u;                                                                             \
             return (int32_t)(raw_max);                                                             \
         }                                                                                          \
-        if (r < (float)(-(raw_max)-1)) {                                                           \
+        if (r < (float)(raw_min)) {                                                                \
             *sat = 1u;                                                                             \
-            return (int32_t)(-(raw_max)-1);                                                        \
+            return (int32_t)(raw_min);                                                             \
         }                                                                                          \
         return parablend_can_setpoint_j1_##sig##_encode(x);                                        \
     }
 
-PB_PROTO_SAT(sat_pos, pos, PB_PROTO_POS_RAW_MAX)
-PB_PROTO_SAT(sat_vel, vel, PB_PROTO_VEL_RAW_MAX)
-PB_PROTO_SAT(sat_acc, acc, PB_PROTO_ACC_RAW_MAX)
+PB_PROTO_SAT(sat_pos, pos, PB_PROTO_POS_RAW_MIN, PB_PROTO_POS_RAW_MAX)
+PB_PROTO_SAT(sat_vel, vel, PB_PROTO_VEL_RAW_MIN, PB_PROTO_VEL_RAW_MAX)
+PB_PROTO_SAT(sat_acc, acc, PB_PROTO_ACC_RAW_MIN, PB_PROTO_ACC_RAW_MAX)
 
 static void encode_joint(uint32_t tick, float q, float v, float a, pb_proto_sp_joint_t *j)
 {
@@ -62,14 +62,21 @@ static void encode_joint(uint32_t tick, float q, float v, float a, pb_proto_sp_j
     j->sat = sat;
 }
 
+/* The four SETPOINT_Jn structs of the codec have the fields of
+ * pb_proto_sp_joint_t: one copy, either way. */
+#define PB_PROTO_COPY_SP(dst, src)                                                                 \
+    do {                                                                                           \
+        (dst).tick_tag = (src).tick_tag;                                                           \
+        (dst).sat = (src).sat;                                                                     \
+        (dst).pos = (src).pos;                                                                     \
+        (dst).vel = (src).vel;                                                                     \
+        (dst).acc = (src).acc;                                                                     \
+    } while (0)
+
 #define PB_PROTO_PACK_J(n)                                                                         \
     do {                                                                                           \
         struct parablend_can_setpoint_j##n##_t m;                                                  \
-        m.tick_tag = r.tick_tag;                                                                   \
-        m.sat = r.sat;                                                                             \
-        m.pos = r.pos;                                                                             \
-        m.vel = r.vel;                                                                             \
-        m.acc = r.acc;                                                                             \
+        PB_PROTO_COPY_SP(m, r);                                                                    \
         rc = parablend_can_setpoint_j##n##_pack(data, &m, 8u);                                     \
     } while (0)
 
@@ -95,11 +102,7 @@ int pb_proto_pack_sp_joint(uint32_t tick, int joint, float q_deg, float v_deg_s,
         if (parablend_can_setpoint_j##n##_unpack(&m, data, len) != 0) {                            \
             return PB_ERR_ARG;                                                                     \
         }                                                                                          \
-        out->tick_tag = m.tick_tag;                                                                \
-        out->sat = m.sat;                                                                          \
-        out->pos = m.pos;                                                                          \
-        out->vel = m.vel;                                                                          \
-        out->acc = m.acc;                                                                          \
+        PB_PROTO_COPY_SP(*out, m);                                                                 \
     } while (0)
 
 int pb_proto_unpack_sp_joint(int joint, const uint8_t *data, size_t len, pb_proto_sp_joint_t *out)

@@ -1,6 +1,7 @@
 /// parablend CAN protocol glue (docs/protocol.md), hand-written, on top of the
 /// codec that tools/gen-codec.sh generates from protocol/parablend.dbc
-/// (parablend_can.h: frame ids, lengths, pack/unpack, value-table macros).
+/// (parablend_can.h: frame ids, lengths, pack/unpack, value-table macros;
+/// parablend_can_limits.h: each integer signal's raw range).
 ///
 /// What is here is the part of the protocol that a DBC cannot say:
 ///  - identifiers for a run-time base (the DBC uses base 0x100);
@@ -18,6 +19,7 @@
 #include "parablend/pb_error.h"
 #include "parablend/planner.h"
 #include "parablend_can.h"
+#include "parablend_can_limits.h"
 
 /// Protocol version (STATUS.ProtoVersion; hosts send it in CONTROL,
 /// HEARTBEAT and CONFIG COMMIT). Equal to the DBC's ProtocolVersion attribute.
@@ -34,12 +36,17 @@
 #define PB_PROTO_BASE_MIN 0x010u
 #define PB_PROTO_BASE_MAX 0x6F0u
 
-/// Raw ranges of the setpoint signals (two's complement widths 22, 19, 19):
-/// must match the DBC; tests/unit/proto/test_proto.c checks them against the
-/// generated *_is_in_range functions.
-#define PB_PROTO_POS_RAW_MAX 2097151L  /* 2^21 - 1: 209.7151 deg */
-#define PB_PROTO_VEL_RAW_MAX 262143L   /* 2^18 - 1: 393.2145 deg/s */
-#define PB_PROTO_ACC_RAW_MAX 262143L   /* 2^18 - 1: 3932.145 deg/s^2 */
+/// Raw ranges of the setpoint signals, from the DBC through the generated
+/// limits header (tools/gen-limits.py, run by tools/gen-codec.sh). The four
+/// SETPOINT_Jn messages share one layout, so J1's ranges serve all of them;
+/// tests/unit/proto/test_proto.c checks every Jn against the generated
+/// *_is_in_range functions.
+#define PB_PROTO_POS_RAW_MIN PARABLEND_CAN_SETPOINT_J1_POS_RAW_MIN
+#define PB_PROTO_POS_RAW_MAX PARABLEND_CAN_SETPOINT_J1_POS_RAW_MAX
+#define PB_PROTO_VEL_RAW_MIN PARABLEND_CAN_SETPOINT_J1_VEL_RAW_MIN
+#define PB_PROTO_VEL_RAW_MAX PARABLEND_CAN_SETPOINT_J1_VEL_RAW_MAX
+#define PB_PROTO_ACC_RAW_MIN PARABLEND_CAN_SETPOINT_J1_ACC_RAW_MIN
+#define PB_PROTO_ACC_RAW_MAX PARABLEND_CAN_SETPOINT_J1_ACC_RAW_MAX
 
 /// 1 if base is an allowed base identifier, else 0.
 int pb_proto_base_ok(uint32_t base);

@@ -16,6 +16,7 @@ from parablend.can import busload, proto
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "tests" / "vectors" / "frames.csv"
 PB_PROTO_H = ROOT / "firmware" / "proto" / "pb_proto.h"
+LIMITS_H = ROOT / "firmware" / "proto" / "parablend_can_limits.h"
 
 
 def read_vectors():
@@ -105,12 +106,33 @@ def test_protocol_version_everywhere():
     assert re.search(r"#define PB_PROTO_VERSION %du" % proto.PROTO_VERSION, h)
 
 
-def test_raw_widths_match_firmware_header():
-    h = PB_PROTO_H.read_text()
+def test_limits_header_is_the_dbc():
+    """firmware/proto/parablend_can_limits.h (tools/gen-limits.py) holds the raw
+    [min|max] of every integer signal of the DBC, and pb_proto.h takes the
+    setpoint ranges from it rather than typing them again."""
+    got = {m.group(1): int(m.group(2)) for m in
+           re.finditer(r"#define PARABLEND_CAN_(\w+) \(?(-?\d+)U?L\)?", LIMITS_H.read_text())}
+    want = {}
+    for msg in db().messages:
+        for sig in msg.signals:
+            if sig.is_float:
+                continue
+            stem = f"{snake(msg.name)}_{snake(sig.name)}".upper()
+            want[stem + "_RAW_MIN"] = round((sig.minimum - sig.offset) / sig.scale)
+            want[stem + "_RAW_MAX"] = round((sig.maximum - sig.offset) / sig.scale)
+    assert len(want) > 100 and got == want
     sp = db().get_message_by_name("SETPOINT_J1")
-    for sig, macro in (("Pos", "POS"), ("Vel", "VEL"), ("Acc", "ACC")):
-        m = re.search(r"#define PB_PROTO_%s_RAW_MAX (\d+)L" % macro, h)
-        assert int(m.group(1)) == (1 << (sp.get_signal_by_name(sig).length - 1)) - 1
+    for name in ("Pos", "Vel", "Acc"):
+        assert got[f"SETPOINT_J1_{name.upper()}_RAW_MAX"] == (1 << (sp.get_signal_by_name(name).length - 1)) - 1
+    h = PB_PROTO_H.read_text()
+    for name in ("POS", "VEL", "ACC"):
+        for end in ("MIN", "MAX"):
+            assert re.search(rf"#define PB_PROTO_{name}_RAW_{end} PARABLEND_CAN_SETPOINT_J1_{name}_RAW_{end}\n", h)
+
+
+def snake(name):
+    """cantools' C names: SETPOINT_J1 -> setpoint_j1, RejectedId -> rejected_id."""
+    return re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", name).lower()
 
 
 def test_setpoint_resolution_and_ranges():

@@ -182,209 +182,122 @@ static double need(row_t *r, const char *name)
     memset(&m, 0, sizeof m);                                                                       \
     memset(&u, 0, sizeof u)
 
-static void check_control(row_t *r)
-{
-    MSG_VARS(control);
-    ENC(control, command, "Command");
-    ENC(control, proto_version, "ProtoVersion");
-    ENC(control, start_mode, "StartMode");
-    ENC(control, session, "Session");
-    PACK_UNPACK(control);
-    DEC(control, command, "Command", 0.0);
-    DEC(control, proto_version, "ProtoVersion", 0.0);
-    DEC(control, start_mode, "StartMode", 0.0);
-    DEC(control, session, "Session", 0.0);
-}
+/* Each message's signals, listed once: S(msg, field, "Dbc", tol) for a
+ * scaled signal (ENC/DEC above), R(msg, field, "Dbc") for a 32-bit integer,
+ * which a float would not hold, so it is set and compared raw (the firmware
+ * does the same with pb_setpoint_t.tick). */
+#define SIGS_CONTROL(S, R)                                                                         \
+    S(control, command, "Command", 0.0)                                                            \
+    S(control, proto_version, "ProtoVersion", 0.0)                                                 \
+    S(control, start_mode, "StartMode", 0.0)                                                       \
+    S(control, session, "Session", 0.0)
+#define SIGS_SYNC(S, R) S(sync, session, "Session", 0.0)
+#define SIGS_SETPOINT(msg, S, R)                                                                   \
+    S(msg, tick_tag, "TickTag", 0.0)                                                               \
+    S(msg, sat, "Sat", 0.0)                                                                        \
+    S(msg, pos, "Pos", 1e-4)                                                                       \
+    S(msg, vel, "Vel", 1.5e-3)                                                                     \
+    S(msg, acc, "Acc", 1.5e-2)
+#define SIGS_SETPOINT_J1(S, R) SIGS_SETPOINT(setpoint_j1, S, R)
+#define SIGS_SETPOINT_J2(S, R) SIGS_SETPOINT(setpoint_j2, S, R)
+#define SIGS_SETPOINT_J3(S, R) SIGS_SETPOINT(setpoint_j3, S, R)
+#define SIGS_SETPOINT_J4(S, R) SIGS_SETPOINT(setpoint_j4, S, R)
+#define SIGS_REJECT(S, R)                                                                          \
+    S(reject, rejected_id, "RejectedId", 0.0)                                                      \
+    S(reject, reason, "Reason", 0.0)                                                               \
+    S(reject, selector, "Selector", 0.0)                                                           \
+    S(reject, seq, "Seq", 0.0)                                                                     \
+    S(reject, info, "Info", 0.0)
+#define SIGS_STATUS(S, R)                                                                          \
+    S(status, proto_version, "ProtoVersion", 0.0)                                                  \
+    S(status, state, "State", 0.0)                                                                 \
+    S(status, lockstep, "Lockstep", 0.0)                                                           \
+    S(status, end_of_stream, "EndOfStream", 0.0)                                                   \
+    S(status, saturated, "Saturated", 0.0)                                                         \
+    S(status, starved, "Starved", 0.0)                                                             \
+    S(status, free_slots, "FreeSlots", 0.0)                                                        \
+    S(status, last_seq, "LastSeq", 0.0)                                                            \
+    S(status, fault_code, "FaultCode", 0.0)                                                        \
+    S(status, reject_count, "RejectCount", 0.0)                                                    \
+    S(status, late_ticks, "LateTicks", 0.0)
+#define SIGS_PROGRESS(S, R)                                                                        \
+    R(progress, tick, "Tick")                                                                      \
+    S(progress, reached_seq, "ReachedSeq", 0.0)                                                    \
+    S(progress, sat_ticks, "SatTicks", 0.0)                                                        \
+    S(progress, rx_overflows, "RxOverflows", 0.0)
+#define SIGS_HEARTBEAT(S, R)                                                                       \
+    S(heartbeat, counter, "Counter", 0.0)                                                          \
+    S(heartbeat, proto_version, "ProtoVersion", 0.0)
+#define SIGS_WAYPOINT(S, R)                                                                        \
+    S(waypoint, part, "Part", 0.0)                                                                 \
+    S(waypoint, seq, "Seq", 0.0)                                                                   \
+    S(waypoint, q1, "Q1", 1e-4)                                                                    \
+    S(waypoint, q2, "Q2", 1e-4)                                                                    \
+    S(waypoint, q3, "Q3", 1e-4)                                                                    \
+    S(waypoint, q4, "Q4", 1e-4)                                                                    \
+    S(waypoint, speed, "Speed", 1e-2)
+/* The per-joint binary32 items of CONFIG: Vmax1..Vmax4 and so on. */
+#define CFG4(S, name, field)                                                                       \
+    S(config, field##1, name "1", F32)                                                             \
+    S(config, field##2, name "2", F32)                                                             \
+    S(config, field##3, name "3", F32)                                                             \
+    S(config, field##4, name "4", F32)
+#define SIGS_CONFIG(S, R)                                                                          \
+    S(config, item, "Item", 0.0)                                                                   \
+    S(config, commit_version, "CommitVersion", 0.0)                                                \
+    S(config, session, "Session", 0.0)                                                             \
+    S(config, ratio, "Ratio", F32)                                                                 \
+    R(config, rate_hz, "RateHz")                                                                   \
+    R(config, min_ramp_ticks, "MinRampTicks")                                                      \
+    R(config, hb_timeout_ms, "HbTimeoutMs")                                                        \
+    CFG4(S, "Vmax", vmax) CFG4(S, "Amax", amax) CFG4(S, "Jmax", jmax)                              \
+    CFG4(S, "Qmin", qmin) CFG4(S, "Qmax", qmax)
+#define SIGS_TIMING(S, R)                                                                          \
+    R(timing, missed_ticks, "MissedTicks")                                                         \
+    S(timing, worst_latency_us, "WorstLatencyUs", 0.0)                                             \
+    S(timing, mean_latency_us, "MeanLatencyUs", 0.0)
 
-static void check_sync(row_t *r)
-{
-    MSG_VARS(sync);
-    ENC(sync, session, "Session");
-    PACK_UNPACK(sync);
-    DEC(sync, session, "Session", 0.0);
-}
+#define ENC_S(msg, field, dbc, tol) ENC(msg, field, dbc);
+#define DEC_S(msg, field, dbc, tol) DEC(msg, field, dbc, tol);
+#define ENC_R(msg, field, dbc)                                                                     \
+    do {                                                                                           \
+        kv_t *k_ = find(r, dbc);                                                                   \
+        if (k_ != NULL) {                                                                          \
+            m.field = (uint32_t)k_->v;                                                             \
+            k_->used = 1;                                                                          \
+        }                                                                                          \
+    } while (0);
+#define DEC_R(msg, field, dbc)                                                                     \
+    do {                                                                                           \
+        kv_t *k_ = find(r, dbc);                                                                   \
+        if (k_ != NULL) {                                                                          \
+            assert_int_equal(u.field, (uint32_t)k_->v);                                            \
+        }                                                                                          \
+    } while (0);
 
-#define CHECK_SETPOINT(msg)                                                                        \
+/* check_<msg>: encode the row's signals, pack and compare the bytes, unpack
+ * the row's bytes and decode each signal back. */
+#define CHECK_MSG(msg, SIGS)                                                                       \
     static void check_##msg(row_t *r)                                                              \
     {                                                                                              \
         MSG_VARS(msg);                                                                             \
-        ENC(msg, tick_tag, "TickTag");                                                             \
-        ENC(msg, sat, "Sat");                                                                      \
-        ENC(msg, pos, "Pos");                                                                      \
-        ENC(msg, vel, "Vel");                                                                      \
-        ENC(msg, acc, "Acc");                                                                      \
+        SIGS(ENC_S, ENC_R)                                                                         \
         PACK_UNPACK(msg);                                                                          \
-        DEC(msg, tick_tag, "TickTag", 0.0);                                                        \
-        DEC(msg, sat, "Sat", 0.0);                                                                 \
-        DEC(msg, pos, "Pos", 1e-4);                                                                \
-        DEC(msg, vel, "Vel", 1.5e-3);                                                              \
-        DEC(msg, acc, "Acc", 1.5e-2);                                                              \
+        SIGS(DEC_S, DEC_R)                                                                         \
     }
-CHECK_SETPOINT(setpoint_j1)
-CHECK_SETPOINT(setpoint_j2)
-CHECK_SETPOINT(setpoint_j3)
-CHECK_SETPOINT(setpoint_j4)
-
-static void check_reject(row_t *r)
-{
-    MSG_VARS(reject);
-    ENC(reject, rejected_id, "RejectedId");
-    ENC(reject, reason, "Reason");
-    ENC(reject, selector, "Selector");
-    ENC(reject, seq, "Seq");
-    ENC(reject, info, "Info");
-    PACK_UNPACK(reject);
-    DEC(reject, rejected_id, "RejectedId", 0.0);
-    DEC(reject, reason, "Reason", 0.0);
-    DEC(reject, selector, "Selector", 0.0);
-    DEC(reject, seq, "Seq", 0.0);
-    DEC(reject, info, "Info", 0.0);
-}
-
-static void check_status(row_t *r)
-{
-    MSG_VARS(status);
-    ENC(status, proto_version, "ProtoVersion");
-    ENC(status, state, "State");
-    ENC(status, lockstep, "Lockstep");
-    ENC(status, end_of_stream, "EndOfStream");
-    ENC(status, saturated, "Saturated");
-    ENC(status, starved, "Starved");
-    ENC(status, free_slots, "FreeSlots");
-    ENC(status, last_seq, "LastSeq");
-    ENC(status, fault_code, "FaultCode");
-    ENC(status, reject_count, "RejectCount");
-    ENC(status, late_ticks, "LateTicks");
-    PACK_UNPACK(status);
-    DEC(status, proto_version, "ProtoVersion", 0.0);
-    DEC(status, state, "State", 0.0);
-    DEC(status, lockstep, "Lockstep", 0.0);
-    DEC(status, end_of_stream, "EndOfStream", 0.0);
-    DEC(status, saturated, "Saturated", 0.0);
-    DEC(status, starved, "Starved", 0.0);
-    DEC(status, free_slots, "FreeSlots", 0.0);
-    DEC(status, last_seq, "LastSeq", 0.0);
-    DEC(status, fault_code, "FaultCode", 0.0);
-    DEC(status, reject_count, "RejectCount", 0.0);
-    DEC(status, late_ticks, "LateTicks", 0.0);
-}
-
-static void check_progress(row_t *r)
-{
-    MSG_VARS(progress);
-    /* Tick is a 32-bit integer: a float would not hold it, so it is set raw
-     * (the firmware does the same with pb_setpoint_t.tick). */
-    m.tick = (uint32_t)need(r, "Tick");
-    ENC(progress, reached_seq, "ReachedSeq");
-    ENC(progress, sat_ticks, "SatTicks");
-    ENC(progress, rx_overflows, "RxOverflows");
-    PACK_UNPACK(progress);
-    assert_int_equal(u.tick, (uint32_t)need(r, "Tick"));
-    DEC(progress, reached_seq, "ReachedSeq", 0.0);
-    DEC(progress, sat_ticks, "SatTicks", 0.0);
-    DEC(progress, rx_overflows, "RxOverflows", 0.0);
-}
-
-static void check_heartbeat(row_t *r)
-{
-    MSG_VARS(heartbeat);
-    ENC(heartbeat, counter, "Counter");
-    ENC(heartbeat, proto_version, "ProtoVersion");
-    PACK_UNPACK(heartbeat);
-    DEC(heartbeat, counter, "Counter", 0.0);
-    DEC(heartbeat, proto_version, "ProtoVersion", 0.0);
-}
-
-static void check_waypoint(row_t *r)
-{
-    MSG_VARS(waypoint);
-    ENC(waypoint, part, "Part");
-    ENC(waypoint, seq, "Seq");
-    ENC(waypoint, q1, "Q1");
-    ENC(waypoint, q2, "Q2");
-    ENC(waypoint, q3, "Q3");
-    ENC(waypoint, q4, "Q4");
-    ENC(waypoint, speed, "Speed");
-    PACK_UNPACK(waypoint);
-    DEC(waypoint, part, "Part", 0.0);
-    DEC(waypoint, seq, "Seq", 0.0);
-    DEC(waypoint, q1, "Q1", 1e-4);
-    DEC(waypoint, q2, "Q2", 1e-4);
-    DEC(waypoint, q3, "Q3", 1e-4);
-    DEC(waypoint, q4, "Q4", 1e-4);
-    DEC(waypoint, speed, "Speed", 1e-2);
-}
-
-#define CFG4(name, field)                                                                          \
-    ENC(config, field##1, name "1");                                                               \
-    ENC(config, field##2, name "2");                                                               \
-    ENC(config, field##3, name "3");                                                               \
-    ENC(config, field##4, name "4")
-#define CFG4_DEC(name, field)                                                                      \
-    DEC(config, field##1, name "1", F32);                                                          \
-    DEC(config, field##2, name "2", F32);                                                          \
-    DEC(config, field##3, name "3", F32);                                                          \
-    DEC(config, field##4, name "4", F32)
-
-static void check_config(row_t *r)
-{
-    MSG_VARS(config);
-    ENC(config, item, "Item");
-    ENC(config, commit_version, "CommitVersion");
-    ENC(config, session, "Session");
-    ENC(config, ratio, "Ratio");
-    /* 32-bit integers: set raw (see check_progress). */
-    kv_t *k;
-    if ((k = find(r, "RateHz")) != NULL) {
-        m.rate_hz = (uint32_t)k->v;
-        k->used = 1;
-    }
-    if ((k = find(r, "MinRampTicks")) != NULL) {
-        m.min_ramp_ticks = (uint32_t)k->v;
-        k->used = 1;
-    }
-    if ((k = find(r, "HbTimeoutMs")) != NULL) {
-        m.hb_timeout_ms = (uint32_t)k->v;
-        k->used = 1;
-    }
-    CFG4("Vmax", vmax);
-    CFG4("Amax", amax);
-    CFG4("Jmax", jmax);
-    CFG4("Qmin", qmin);
-    CFG4("Qmax", qmax);
-    PACK_UNPACK(config);
-    DEC(config, item, "Item", 0.0);
-    DEC(config, commit_version, "CommitVersion", 0.0);
-    DEC(config, session, "Session", 0.0);
-    DEC(config, ratio, "Ratio", F32);
-    if ((k = find(r, "RateHz")) != NULL) {
-        assert_int_equal(u.rate_hz, (uint32_t)k->v);
-    }
-    if ((k = find(r, "MinRampTicks")) != NULL) {
-        assert_int_equal(u.min_ramp_ticks, (uint32_t)k->v);
-    }
-    if ((k = find(r, "HbTimeoutMs")) != NULL) {
-        assert_int_equal(u.hb_timeout_ms, (uint32_t)k->v);
-    }
-    CFG4_DEC("Vmax", vmax);
-    CFG4_DEC("Amax", amax);
-    CFG4_DEC("Jmax", jmax);
-    CFG4_DEC("Qmin", qmin);
-    CFG4_DEC("Qmax", qmax);
-}
-
-static void check_timing(row_t *r)
-{
-    MSG_VARS(timing);
-    /* MissedTicks is a 32-bit integer: set raw (see check_progress). */
-    m.missed_ticks = (uint32_t)need(r, "MissedTicks");
-    ENC(timing, worst_latency_us, "WorstLatencyUs");
-    ENC(timing, mean_latency_us, "MeanLatencyUs");
-    PACK_UNPACK(timing);
-    assert_int_equal(u.missed_ticks, (uint32_t)need(r, "MissedTicks"));
-    DEC(timing, worst_latency_us, "WorstLatencyUs", 0.0);
-    DEC(timing, mean_latency_us, "MeanLatencyUs", 0.0);
-}
+CHECK_MSG(control, SIGS_CONTROL)
+CHECK_MSG(sync, SIGS_SYNC)
+CHECK_MSG(setpoint_j1, SIGS_SETPOINT_J1)
+CHECK_MSG(setpoint_j2, SIGS_SETPOINT_J2)
+CHECK_MSG(setpoint_j3, SIGS_SETPOINT_J3)
+CHECK_MSG(setpoint_j4, SIGS_SETPOINT_J4)
+CHECK_MSG(reject, SIGS_REJECT)
+CHECK_MSG(status, SIGS_STATUS)
+CHECK_MSG(progress, SIGS_PROGRESS)
+CHECK_MSG(heartbeat, SIGS_HEARTBEAT)
+CHECK_MSG(waypoint, SIGS_WAYPOINT)
+CHECK_MSG(config, SIGS_CONFIG)
+CHECK_MSG(timing, SIGS_TIMING)
 
 typedef struct {
     const char *name;
@@ -538,21 +451,20 @@ static void test_ids(void **state)
     }
 }
 
-/* PB_PROTO_*_RAW_MAX agree with the DBC (the generated range checks). */
+/* PB_PROTO_*_RAW_MIN/MAX agree with the DBC: the generated range check
+ * takes both ends and refuses the raw values just outside them. */
+#define RAW_EDGES(in_range, lo, hi)                                                                \
+    do {                                                                                           \
+        assert_true(in_range((int32_t)(lo)));                                                      \
+        assert_true(in_range((int32_t)(hi)));                                                      \
+        assert_false(in_range((int32_t)(lo)-1));                                                   \
+        assert_false(in_range((int32_t)(hi) + 1));                                                 \
+    } while (0)
 #define RAW_RANGE(msg)                                                                             \
     do {                                                                                           \
-        assert_true(parablend_can_##msg##_pos_is_in_range((int32_t)PB_PROTO_POS_RAW_MAX));         \
-        assert_false(parablend_can_##msg##_pos_is_in_range((int32_t)PB_PROTO_POS_RAW_MAX + 1));    \
-        assert_true(parablend_can_##msg##_pos_is_in_range(-(int32_t)PB_PROTO_POS_RAW_MAX - 1));    \
-        assert_false(parablend_can_##msg##_pos_is_in_range(-(int32_t)PB_PROTO_POS_RAW_MAX - 2));   \
-        assert_true(parablend_can_##msg##_vel_is_in_range((int32_t)PB_PROTO_VEL_RAW_MAX));         \
-        assert_false(parablend_can_##msg##_vel_is_in_range((int32_t)PB_PROTO_VEL_RAW_MAX + 1));    \
-        assert_true(parablend_can_##msg##_vel_is_in_range(-(int32_t)PB_PROTO_VEL_RAW_MAX - 1));    \
-        assert_false(parablend_can_##msg##_vel_is_in_range(-(int32_t)PB_PROTO_VEL_RAW_MAX - 2));   \
-        assert_true(parablend_can_##msg##_acc_is_in_range((int32_t)PB_PROTO_ACC_RAW_MAX));         \
-        assert_false(parablend_can_##msg##_acc_is_in_range((int32_t)PB_PROTO_ACC_RAW_MAX + 1));    \
-        assert_true(parablend_can_##msg##_acc_is_in_range(-(int32_t)PB_PROTO_ACC_RAW_MAX - 1));    \
-        assert_false(parablend_can_##msg##_acc_is_in_range(-(int32_t)PB_PROTO_ACC_RAW_MAX - 2));   \
+        RAW_EDGES(parablend_can_##msg##_pos_is_in_range, PB_PROTO_POS_RAW_MIN, PB_PROTO_POS_RAW_MAX); \
+        RAW_EDGES(parablend_can_##msg##_vel_is_in_range, PB_PROTO_VEL_RAW_MIN, PB_PROTO_VEL_RAW_MAX); \
+        RAW_EDGES(parablend_can_##msg##_acc_is_in_range, PB_PROTO_ACC_RAW_MIN, PB_PROTO_ACC_RAW_MAX); \
     } while (0)
 
 static void test_raw_ranges(void **state)
@@ -563,8 +475,8 @@ static void test_raw_ranges(void **state)
     RAW_RANGE(setpoint_j3);
     RAW_RANGE(setpoint_j4);
     /* waypoint positions use the setpoint position encoding */
-    assert_true(parablend_can_waypoint_q1_is_in_range((int32_t)PB_PROTO_POS_RAW_MAX));
-    assert_false(parablend_can_waypoint_q4_is_in_range((int32_t)PB_PROTO_POS_RAW_MAX + 1));
+    RAW_EDGES(parablend_can_waypoint_q1_is_in_range, PB_PROTO_POS_RAW_MIN, PB_PROTO_POS_RAW_MAX);
+    RAW_EDGES(parablend_can_waypoint_q4_is_in_range, PB_PROTO_POS_RAW_MIN, PB_PROTO_POS_RAW_MAX);
     PBT_NEAR(parablend_can_waypoint_q2_decode(12345), parablend_can_setpoint_j1_pos_decode(12345), 0.0);
 }
 
@@ -629,6 +541,24 @@ static void wp_frame(uint8_t data[8], uint8_t part, uint16_t seq, double qa, dou
     assert_int_equal(parablend_can_waypoint_pack(data, &m, 8u), 8);
 }
 
+#define PART_ORDER PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE
+
+/* Feeds a frame that must be refused (PB_ERR_PROTO_REJECT) with this Reason,
+ * leaving *out alone; returns the REJECT it fills in. */
+static struct parablend_can_reject_t refused(pb_proto_wp_asm_t *a, const uint8_t *data, size_t len,
+                                             uint8_t reason)
+{
+    struct parablend_can_reject_t rej;
+    pb_proto_waypoint_t out, untouched;
+    memset(&rej, 0, sizeof rej);
+    memset(&out, 0x5A, sizeof out);
+    untouched = out;
+    assert_int_equal(pb_proto_wp_feed(a, data, len, &out, &rej), PB_ERR_PROTO_REJECT);
+    assert_int_equal(rej.reason, reason);
+    assert_memory_equal(&out, &untouched, sizeof out);
+    return rej;
+}
+
 static void test_waypoint_assembly(void **state)
 {
     (void)state;
@@ -664,43 +594,31 @@ static void test_waypoint_assembly(void **state)
 #endif
 
     /* a part out of order: refused, and nothing in progress afterwards */
-    const int part_order = PB_ERR_PROTO_REJECT; /* Reason PART_ORDER in rej (checked below) */
-    assert_int_equal(pb_proto_wp_feed(&a, p1, 8, &w, &rej), part_order);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    rej = refused(&a, p1, 8, PART_ORDER);
     assert_int_equal(rej.selector, 1);
     assert_int_equal(rej.seq, 41);
     assert_int_equal(rej.info, 0); /* part 0 expected */
 
     /* parts of two waypoints mixed: part 1 of 42 after part 0 of 41 */
     assert_int_equal(pb_proto_wp_feed(&a, p0, 8, &w, &rej), PB_PROTO_WP_PART);
-    assert_int_equal(pb_proto_wp_feed(&a, other1, 8, &w, &rej), part_order);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    rej = refused(&a, other1, 8, PART_ORDER);
     assert_int_equal(rej.seq, 42);
     assert_int_equal(rej.info, 1);
     /* ... the partial 41 was dropped: its part 1 is now out of order too */
-    assert_int_equal(pb_proto_wp_feed(&a, p1, 8, &w, &rej), part_order);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    (void)refused(&a, p1, 8, PART_ORDER);
 
     /* a new part 0 while one is in progress: refused, both dropped */
     assert_int_equal(pb_proto_wp_feed(&a, p0, 8, &w, &rej), PB_PROTO_WP_PART);
-    assert_int_equal(pb_proto_wp_feed(&a, other0, 8, &w, &rej), part_order);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
-    assert_int_equal(rej.info, 1);
-    assert_int_equal(pb_proto_wp_feed(&a, p1, 8, &w, &rej), part_order);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    assert_int_equal(refused(&a, other0, 8, PART_ORDER).info, 1);
+    (void)refused(&a, p1, 8, PART_ORDER);
 
     /* bad length, unknown part: refused, but the waypoint in progress is
      * kept (such a frame is no part of a waypoint: another node's, issue 14) */
     assert_int_equal(pb_proto_wp_feed(&a, p0, 8, &w, &rej), PB_PROTO_WP_PART);
-    assert_int_equal(pb_proto_wp_feed(&a, p1, 7, &w, &rej), PB_ERR_PROTO_REJECT);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_BAD_LENGTH_CHOICE);
-    assert_int_equal(rej.info, 8);
-    assert_int_equal(pb_proto_wp_feed(&a, bad, 8, &w, &rej), PB_ERR_PROTO_REJECT);
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_UNKNOWN_VALUE_CHOICE);
-    assert_int_equal(rej.selector, 3);
+    assert_int_equal(refused(&a, p1, 7, PARABLEND_CAN_REJECT_REASON_BAD_LENGTH_CHOICE).info, 8);
+    assert_int_equal(refused(&a, bad, 8, PARABLEND_CAN_REJECT_REASON_UNKNOWN_VALUE_CHOICE).selector, 3);
     assert_int_equal(pb_proto_wp_feed(&a, p1, 8, &w, &rej), PB_PROTO_WP_PART);
-    assert_int_equal(pb_proto_wp_feed(&a, other0, 8, &w, &rej), part_order); /* drop it */
-    assert_int_equal(rej.reason, PARABLEND_CAN_REJECT_REASON_PART_ORDER_CHOICE);
+    (void)refused(&a, other0, 8, PART_ORDER); /* drop it */
 
     /* and a clean waypoint still goes through afterwards */
     assert_int_equal(pb_proto_wp_feed(&a, other0, 8, &w, &rej), PB_PROTO_WP_PART);
