@@ -4,6 +4,8 @@
 ///
 ///   parablend-plan [--vmax V[,V..]] [--amax A[,..]] [--jmax J[,..]] [--ratio R]
 ///                  [--rate HZ] [--min-ramp-ticks N] [-o OUT.csv] WAYPOINTS.csv
+///                  [--starve-at K[,K..]] [--stop-at TICK | --quick-stop-at TICK]
+///                  [--ticks-after-end N]
 ///
 /// Input (docs/csv.md): header with columns q1..qN (N = PB_JOINTS) and an
 /// optional column "speed" (deg/s, empty = none); one row per waypoint, the
@@ -14,6 +16,13 @@
 /// -o file is written through a temporary file renamed at the end; stdout, a
 /// FIFO or a device cannot be taken back, so the plan runs once without
 /// output first.
+///
+/// Test events (host/tests/test_stop_oracle.py drives the core with them):
+/// --starve-at K: once waypoint row K (1 = the first after the start) is
+/// pushed, push nothing more until pb_tick() reports PB_STARVED (R5: the
+/// planner rests on waypoint K), then go on; --stop-at / --quick-stop-at
+/// TICK: pb_stop() / pb_quick_stop() right after tick TICK, no waypoint
+/// pushed after it; --ticks-after-end N: N more ticks once PB_FINISHED.
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdarg.h>
@@ -27,6 +36,15 @@
 #include "parablend/planner.h"
 
 #define MAX_LIST 64
+
+/// The test events of the options above; 0 = none.
+typedef struct {
+    uint8_t starve[MAX_LIST]; ///< starve[k]: starve after row k (k < MAX_LIST)
+    uint32_t stop_tick;       ///< pb_stop() after this tick
+    uint32_t quick_tick;      ///< pb_quick_stop() after this tick
+    uint32_t after_end;       ///< ticks to print after PB_FINISHED
+    int stopped;              ///< a stop was called: push nothing more
+} events_t;
 
 static const char *g_prog = "parablend-plan";
 
@@ -80,6 +98,28 @@ static int parse_one(const char *arg, double *x)
     return csv_split(buf, col, 1) == 1 ? csv_number(col[0], x) : -1;
 }
 
+/// --starve-at K[,K..]: each K a whole number in 1 .. MAX_LIST - 1.
+static int parse_starve(const char *arg, uint8_t starve[MAX_LIST])
+{
+    char buf[512];
+    char *cols[MAX_LIST];
+    if (strlen(arg) >= sizeof buf) {
+        cli_fail("--starve-at: value too long");
+        return -1;
+    }
+    strcpy(buf, arg);
+    const int n = csv_split(buf, cols, MAX_LIST);
+    for (int i = 0; i < n; i++) {
+        double k;
+        if (csv_number(cols[i], &k) != 0 || k < 1.0 || k >= (double)MAX_LIST || floor(k) != k) {
+            cli_fail("--starve-at: not a waypoint row 1..%d: '%s'", MAX_LIST - 1, cols[i]);
+            return -1;
+        }
+        starve[(int)k] = 1u;
+    }
+    return n > 0 ? 0 : -1;
+}
+
 static void print_row(FILE *out, double t, const pb_real_t *q, const pb_real_t *v,
                       const pb_real_t *a)
 {
@@ -108,7 +148,7 @@ static const char *err_name(int rc)
     }
 }
 
-static int tick_out(pb_planner_t *p, out_file_t *out, int *status)
+static int tick_out(pb_planner_t *p, out_file_t *out, events_t *ev, int *status)
 {
     pb_setpoint_t sp;
     const int rc = pb_tick(p, &sp);
@@ -117,6 +157,14 @@ static int tick_out(pb_planner_t *p, out_file_t *out, int *status)
         return -1;
     }
     *status = rc;
+    if (sp.tick == ev->stop_tick || sp.tick == ev->quick_tick) {
+        const int src = sp.tick == ev->stop_tick ? pb_stop(p) : pb_quick_stop(p);
+        if (src != PB_OK) {
+            cli_fail("planner: stop at tick %lu: %s", (unsigned long)sp.tick, err_name(src));
+            return -1;
+        }
+        ev->stopped = 1;
+    }
     if (out != NULL) {
         print_row(out->f, (double)sp.tick / (double)p->cfg.rate_hz, sp.q_deg, sp.v_deg_s,
                   sp.a_deg_s2);
@@ -139,7 +187,8 @@ static void print_header(FILE *f)
 /// Plans the waypoints read (the first row is the start) and writes every
 /// tick to out, or only plans when out is NULL (the check run). 0 or -1
 /// after the error line; a failed write is left to out_close to name.
-static int plan_all(csv_rows_t *rows, const char *path, const pb_config_t *cfg, out_file_t *out)
+static int plan_all(csv_rows_t *rows, const char *path, const pb_config_t *cfg, events_t ev,
+                    out_file_t *out)
 {
     static pb_planner_t planner; /* static: the struct is large for a stack */
     int status = PB_RUNNING;
@@ -157,29 +206,39 @@ static int plan_all(csv_rows_t *rows, const char *path, const pb_config_t *cfg, 
         print_header(out->f);
         print_row(out->f, 0.0, row.wp.q_deg, zero, zero);
     }
-    for (size_t k = 1; k < rows->n; k++) {
+    for (size_t k = 1; k < rows->n && !ev.stopped; k++) {
         if (csv_next(rows, &row) != 0) {
             return -1;
         }
-        while (pb_free_slots(&planner) == 0u) {
-            if (tick_out(&planner, out, &status) != 0) {
+        while (pb_free_slots(&planner) == 0u && !ev.stopped) {
+            if (tick_out(&planner, out, &ev, &status) != 0) {
                 return -1;
             }
+        }
+        if (ev.stopped) {
+            break;
         }
         const int prc = pb_push(&planner, &row.wp);
         if (prc != PB_OK) {
             cli_fail("%s:%ld: %s", path, row.lineno, err_name(prc));
             return -1;
         }
+        status = PB_RUNNING;
+        while (k < MAX_LIST && ev.starve[k] && status != PB_STARVED && status != PB_FINISHED) {
+            if (tick_out(&planner, out, &ev, &status) != 0) {
+                return -1;
+            }
+        }
     }
-    const int erc = pb_end_stream(&planner);
+    const int erc = ev.stopped ? PB_OK : pb_end_stream(&planner);
     if (erc != PB_OK) { /* the last segment, to rest, would be too long */
         cli_fail("%s:%ld: %s", path, row.lineno, err_name(erc));
         return -1;
     }
     /* Only a start row: the output is that row alone (t = 0). */
-    while (rows->n > 1u && status != PB_FINISHED) {
-        if (tick_out(&planner, out, &status) != 0) {
+    uint32_t after = rows->n > 1u ? ev.after_end : 0u;
+    while (rows->n > 1u && (status != PB_FINISHED || after-- > 0u)) {
+        if (tick_out(&planner, out, &ev, &status) != 0) {
             return -1;
         }
     }
@@ -191,6 +250,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: %s [--vmax V[,V..]] [--amax A[,..]] [--jmax J[,..]] [--ratio R]\n"
             "       [--rate HZ] [--min-ramp-ticks N] [-o OUT.csv] WAYPOINTS.csv\n"
+            "       [--starve-at K[,K..]] [--stop-at TICK | --quick-stop-at TICK] [--ticks-after-end N]\n"
             "  limits are deg/s, deg/s^2, deg/s^3: one value for every joint or %d values;\n"
             "  defaults: vmax 10, amax 20, jmax 0 (none), ratio 0.8, rate 1000, min-ramp-ticks 4\n",
             g_prog, PB_JOINTS);
@@ -199,6 +259,8 @@ static void usage(FILE *f)
 int main(int argc, char **argv)
 {
     pb_config_t cfg;
+    events_t ev;
+    memset(&ev, 0, sizeof ev);
     const char *path = NULL;
     const char *out_path = NULL;
     pb_config_default(&cfg);
@@ -225,15 +287,25 @@ int main(int argc, char **argv)
             } else if (strcmp(a, "--ratio") == 0) {
                 if (parse_one(v, &x) != 0) { cli_fail("--ratio: not a number: '%s'", v); return 2; }
                 cfg.ratio = (pb_real_t)x;
-            } else if (strcmp(a, "--rate") == 0 || strcmp(a, "--min-ramp-ticks") == 0) {
-                if (parse_one(v, &x) != 0 || x < 0.0 || x > 1e6 || floor(x) != x) {
+            } else if (strcmp(a, "--starve-at") == 0) {
+                if (parse_starve(v, ev.starve) != 0) return 2;
+            } else if (strcmp(a, "--rate") == 0 || strcmp(a, "--min-ramp-ticks") == 0 ||
+                       strcmp(a, "--stop-at") == 0 || strcmp(a, "--quick-stop-at") == 0 ||
+                       strcmp(a, "--ticks-after-end") == 0) {
+                if (parse_one(v, &x) != 0 || x < 0.0 || x > 1e9 || floor(x) != x) {
                     cli_fail("%s: not a whole number: '%s'", a, v);
                     return 2;
                 }
                 if (strcmp(a, "--rate") == 0) {
                     cfg.rate_hz = (uint32_t)x;
-                } else {
+                } else if (strcmp(a, "--min-ramp-ticks") == 0) {
                     cfg.min_ramp_ticks = (uint32_t)x;
+                } else if (strcmp(a, "--stop-at") == 0) {
+                    ev.stop_tick = (uint32_t)x;
+                } else if (strcmp(a, "--quick-stop-at") == 0) {
+                    ev.quick_tick = (uint32_t)x;
+                } else {
+                    ev.after_end = (uint32_t)x;
                 }
             } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
                 out_path = v;
@@ -253,6 +325,10 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
+    if (ev.stop_tick != 0u && ev.quick_tick != 0u) {
+        cli_fail("--stop-at and --quick-stop-at: one stop at most");
+        return 2;
+    }
     const int crc = pb_config_check(&cfg);
     if (crc != PB_OK) {
         cli_fail("invalid limits: need 1e-06 <= vmax <= 100000 deg/s, 1e-06 <= amax <= 1e+07 "
@@ -267,11 +343,11 @@ int main(int argc, char **argv)
     out_file_t out;
     int rc = out_resolve(&out, out_path);
     if (rc == 0 && !out.atomic) {
-        rc = plan_all(&rows, path, &cfg, NULL);
+        rc = plan_all(&rows, path, &cfg, ev, NULL);
     }
     rc = rc == 0 ? out_open(&out) : rc;
     if (rc == 0) {
-        rc = plan_all(&rows, path, &cfg, &out);
+        rc = plan_all(&rows, path, &cfg, ev, &out);
         if (rc == 0 || out.err != 0) {
             rc = out_close(&out);
         }

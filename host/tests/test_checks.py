@@ -3,34 +3,18 @@
 The trajectories come from build/host/parablend-plan; without it these tests
 fail (they must not pass silently in CI).
 """
-import csv
-import os
-import sys
-
 import numpy as np
 import pytest
 
-HOST = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-REPO = os.path.dirname(HOST)
-sys.path.insert(0, HOST)
+from conftest import PAPER, VECTORS, plan_binary, vector_cases
+from parablend.dev import bench
+from parablend.io.trajectory_csv import read_trajectory
+from parablend.io.waypoint_csv import read_waypoints
+from parablend.verify import checks
 
-from parablend.dev import bench  # noqa: E402
-from parablend.io.trajectory_csv import read_trajectory  # noqa: E402
-from parablend.io.waypoint_csv import read_waypoints  # noqa: E402
-from parablend.verify import checks  # noqa: E402
-
-PLAN = os.path.join(REPO, "build", "host", "parablend-plan")
-VECTORS = os.path.join(REPO, "tests", "vectors")
-PAPER = os.path.join(VECTORS, "paper_formula2.csv")
 LIM = {"vmax": 10.0, "amax": 20.0, "rate": 1000.0}
 # Waypoint ticks of the paper case (docs/algorithm.md sec. 5: 0.779 + 3 x 1.055 + ...).
 PAPER_TICKS = [0, 779, 1834, 2889, 3944, 4722, 5500, 6555, 7610]
-
-
-def plan_binary():
-    if not os.access(PLAN, os.X_OK):
-        pytest.fail(f"{PLAN} is missing: build it first (make host)")
-    return PLAN
 
 
 @pytest.fixture(scope="module")
@@ -59,16 +43,11 @@ def test_paper_output_passes(paper):
     assert np.all(summary["peak_v"] <= 10.0 + 1e-9)
 
 
-def vector_cases():
-    with open(os.path.join(VECTORS, "cases.csv"), newline="") as f:
-        return list(csv.DictReader(f))
-
-
 @pytest.mark.parametrize("case", vector_cases(), ids=lambda c: c["name"])
 def test_every_vector_passes(case):
     """No false positives over tests/vectors (holds, tiny moves, jerk limit, rates)."""
     lim = {k: case[k].replace(";", ",") for k in ("vmax", "amax", "jmax")}
-    wp_path = os.path.join(VECTORS, case["file"])
+    wp_path = str(VECTORS / case["file"])
     wp = read_waypoints(wp_path)[0]
     n = wp.shape[1]
     vals = {k: np.array([float(x) for x in v.split(",")] * (n if "," not in v else 1)) for k, v in lim.items()}

@@ -54,6 +54,9 @@ def test_bad_csv(tmp_path, text, words):
     (["--rate", "12.5"], "--rate"),
     (["--rate", "10"], "invalid limits"),
     (["--bogus", "1"], "unknown option --bogus"),
+    (["--starve-at", "0"], "--starve-at: not a waypoint row"),
+    (["--stop-at", "1.5"], "--stop-at: not a whole number"),
+    (["--stop-at", "5", "--quick-stop-at", "9"], "one stop at most"),
 ])
 def test_bad_arguments(tmp_path, argv, word):
     path = tmp_path / "in.csv"

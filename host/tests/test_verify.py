@@ -6,34 +6,17 @@ The planner output comes from build/host/parablend-plan (as in
 test_checks.py: without it the tests that need it fail, they do not skip).
 The wire is simulated by rounding q, v, a to the LSBs of docs/protocol.md.
 """
-import csv
-import os
-import sys
-
 import numpy as np
 import pytest
 
-HOST = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-REPO = os.path.dirname(HOST)
-sys.path.insert(0, HOST)
+from conftest import PAPER, VECTORS, vector_cases
+from parablend import reference
+from parablend.dev import bench
+from parablend.io.waypoint_csv import read_waypoints
+from parablend.verify import checks, verify
 
-from parablend import reference  # noqa: E402
-from parablend.dev import bench  # noqa: E402
-from parablend.io.trajectory_csv import read_trajectory  # noqa: E402
-from parablend.io.waypoint_csv import read_waypoints  # noqa: E402
-from parablend.verify import checks, verify  # noqa: E402
-
-PLAN = os.path.join(REPO, "build", "host", "parablend-plan")
-VECTORS = os.path.join(REPO, "tests", "vectors")
-PAPER = os.path.join(VECTORS, "paper_formula2.csv")
 LIM = {"vmax": 10.0, "amax": 20.0, "jmax": 0.0, "ratio": 0.8, "rate": 1000}
 HEADER = "t," + ",".join(f"{c}{j + 1}" for c in "qva" for j in range(4))
-
-
-def plan_c(path, vmax, amax, ratio, rate, jmax=0.0):
-    if not os.access(PLAN, os.X_OK):
-        pytest.fail(f"{PLAN} is missing: build it first (make host)")
-    return read_trajectory(bench.run_plan(PLAN, path, vmax, amax, ratio, rate, jmax))
 
 
 def to_wire(traj):
@@ -62,11 +45,6 @@ def kinds(traj, wp, wire=True, **kw):
     return {x.kind for x in violations}
 
 
-def vector_cases():
-    with open(os.path.join(VECTORS, "cases.csv"), newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def case_limits(case, n):
     vals = {}
     for k in ("vmax", "amax", "jmax"):
@@ -76,9 +54,9 @@ def case_limits(case, n):
 
 
 @pytest.mark.parametrize("case", vector_cases(), ids=lambda c: c["name"])
-def test_planner_csv_and_its_wire_recording_pass(case):
+def test_planner_csv_and_its_wire_recording_pass(case, plan_c):
     """The C planner's exact output (--exact) and its rounded recording (--wire)."""
-    wp_path = os.path.join(VECTORS, case["file"])
+    wp_path = str(VECTORS / case["file"])
     wp, speeds = read_waypoints(wp_path)
     lim = case_limits(case, wp.shape[1])
     ratio, rate = float(case["ratio"]), int(float(case["rate"]))
