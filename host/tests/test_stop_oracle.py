@@ -370,20 +370,15 @@ def test_starving_changes_the_motion(tmp_path):
     assert changed >= 4
 
 
-@pytest.mark.parametrize("seed", [3, 4])
-def test_stop_rests_on_a_waypoint_of_the_path(tmp_path, seed):
+@pytest.mark.parametrize("check, seed", [(check_stop, 3), (check_stop, 4),
+                                         (check_quick_stop, 5), (check_quick_stop, 6)],
+                         ids=["stop-3", "stop-4", "quick-stop-5", "quick-stop-6"])
+def test_stops_at_random_ticks(tmp_path, check, seed):
+    """pb_stop rests on a waypoint of the path; pb_quick_stop is time-optimal."""
     rng = np.random.default_rng(200 + seed)
     for c in cases(seed):
         plain = c.run(tmp_path)
-        check_stop(c, tmp_path, int(rng.integers(1, len(plain.t) - 1)), plain)
-
-
-@pytest.mark.parametrize("seed", [5, 6])
-def test_quick_stop_is_time_optimal(tmp_path, seed):
-    rng = np.random.default_rng(300 + seed)
-    for c in cases(seed):
-        plain = c.run(tmp_path)
-        check_quick_stop(c, tmp_path, int(rng.integers(1, len(plain.t) - 1)), plain)
+        check(c, tmp_path, int(rng.integers(1, len(plain.t) - 1)), plain)
 
 
 def test_paper_case_stops(tmp_path):
