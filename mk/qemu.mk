@@ -56,7 +56,7 @@ qemu-images: $(QEMU_IMAGES)
 
 check-qemu: qemu-images $(PLAN_BIN) $(PLAN_FLOAT_BIN)
 	@$(call need_tool,$(QEMU_ARM))
-	python3 tests/qemu/run_qemu.py check --qemu $(QEMU_ARM) --plan $(PLAN_BIN) \
+	$(PY) tests/qemu/run_qemu.py check --qemu $(QEMU_ARM) --plan $(PLAN_BIN) \
 	    --plan-float $(PLAN_FLOAT_BIN) $(QEMU_CASES:%=--cases %) $(QEMU_IMAGE_ARGS)
 
 qemu-bench: qemu-images

@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import plan_binary
+from parablend.io.trajectory_csv import read_trajectory
+
 ROOT = Path(__file__).resolve().parents[2]
-PLAN_BIN = ROOT / "build" / "host" / "parablend-plan"
 CASES = json.loads((ROOT / "tests" / "vectors" / "cli_inputs.json").read_text())["cases"]
 REFUSED = [c for c in CASES if c["exit"] != 0]
 ACCEPTED = [c for c in CASES if c["exit"] == 0]
@@ -22,9 +24,7 @@ ACCEPTED = [c for c in CASES if c["exit"] == 0]
 
 def tool(which):
     if which == "c":
-        if not (PLAN_BIN.is_file() and os.access(PLAN_BIN, os.X_OK)):
-            pytest.fail(f"{PLAN_BIN} is missing: run `make host`", pytrace=False)
-        return [str(PLAN_BIN)]
+        return [plan_binary()]
     return [sys.executable, "-m", "parablend", "plan"]
 
 
@@ -66,9 +66,10 @@ def test_refused_input(tmp_path, which, case):
 
 
 def parse(text):
-    lines = text.decode("ascii").splitlines()
-    assert lines[0] == "t,q1,q2,q3,q4,v1,v2,v3,v4,a1,a2,a3,a4"
-    return np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    """The planner's per-tick output (bytes) of 4 joints as rows t,q,v,a."""
+    traj = read_trajectory(text)
+    assert traj.q.shape[1] == 4
+    return np.column_stack([traj.t, traj.q, traj.v, traj.a])
 
 
 @pytest.mark.parametrize("case", ACCEPTED, ids=[c["name"] for c in ACCEPTED])

@@ -1,21 +1,17 @@
 """The C command-line planner build/host/parablend-plan: every refused input
 gives one line on stderr that names the problem, a non-zero exit status, and
 no output at all (stdout empty, no -o file left behind)."""
-import os
 import subprocess
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-PLAN_BIN = ROOT / "build" / "host" / "parablend-plan"
+from conftest import plan_binary
+
 GOOD = "q1,q2,q3,q4\n0,0,0,0\n5,0,0,0\n"
 
 
 def run(argv):
-    if not (PLAN_BIN.is_file() and os.access(PLAN_BIN, os.X_OK)):
-        pytest.fail(f"{PLAN_BIN} is missing: run `make`", pytrace=False)
-    return subprocess.run([str(PLAN_BIN)] + argv, capture_output=True, text=True,
+    return subprocess.run([plan_binary()] + argv, capture_output=True, text=True,
                           stdin=subprocess.DEVNULL)
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from parablend.can import proto
 from parablend.can.recording import GapError, Recorder
+from parablend.io.trajectory_csv import read_trajectory
 
 
 def tick_frames(tick, q=(0.0, 0.0, 0.0, 0.0), v=0.0, a=0.0):
@@ -36,9 +37,8 @@ def test_in_order_stream_is_recorded_and_written(tmp_path):
     assert rec.error is None and rec.ticks == 20
     n, sat = rec.write_csv(tmp_path / "r.csv")
     assert n == 20 and sat == []
-    lines = (tmp_path / "r.csv").read_text().splitlines()
-    assert lines[0] == "t,q1,q2,q3,q4,v1,v2,v3,v4,a1,a2,a3,a4"
-    rows = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    traj = read_trajectory(tmp_path / "r.csv")
+    rows = np.column_stack([traj.t, traj.q, traj.v, traj.a])
     assert rows.shape == (21, 13)
     assert rows[0, 1:].tolist() == [0, 0, 0, 1] + [0] * 8           # the start, at rest
     assert np.allclose(rows[:, 0], np.arange(21) / 1000.0)

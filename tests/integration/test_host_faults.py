@@ -14,6 +14,7 @@ from conftest import OUT, ROOT, host
 from parablend.can import proto
 from parablend.can.link import STATE_CODES as S, Link
 from parablend.can.recording import Recorder
+from parablend.io.trajectory_csv import read_trajectory
 from parablend.verify import checks
 
 LIM = dict(vmax=10.0, amax=20.0, rate=1000)
@@ -31,11 +32,6 @@ def zigzag(n):
 
 def write_wp(path, q):
     path.write_text("q1,q2,q3,q4\n" + "".join(",".join(f"{x:g}" for x in r) + "\n" for r in q))
-
-
-def load(path):
-    d = np.loadtxt(path, delimiter=",", skiprows=1)
-    return d
 
 
 def rest_index(q_end, wps):
@@ -90,19 +86,18 @@ def test_host_killed_mid_run_rests_on_the_last_accepted_waypoint(fw, channel, tm
     # The recorder saw the device fault for the lost heartbeat, after coming to rest.
     assert r.returncode == 1, (rerr, h.stderr.read(), f.stop())
     assert "device faulted: HEARTBEAT_TIMEOUT" in rerr.strip().splitlines()[-1], rerr
-    d = load(rec)
-    q, v, a = d[:, 1:5], d[:, 5:9], d[:, 9:13]
-    m = rest_index(q[-1], wps)
+    traj = read_trajectory(rec)
+    m = rest_index(traj.q[-1], wps)
     assert 3 < m < 60, f"rests on waypoint {m}"   # not the stream's end: the host died first
-    assert np.abs(v[-1]).max() == 0 and np.abs(a[-1]).max() == 0
+    assert np.abs(traj.v[-1]).max() == 0 and np.abs(traj.a[-1]).max() == 0
     # Within the limits, no jump, every waypoint up to m in order (checks.py,
     # at wire tolerance: the recording is off the wire).
-    viol, _ = checks.check(checks.read_trajectory(str(rec)), wps[:m + 1], LIM["vmax"],
+    viol, _ = checks.check(traj, wps[:m + 1], LIM["vmax"],
                            LIM["amax"], LIM["rate"], rtol=checks.WIRE_RTOL, pos_tol=1e-4,
                            resolution=checks.WIRE)
     assert viol == [], [checks.format_violation(x) for x in viol[:5]]
     (OUT / "host_killed.txt").write_text(
-        f"killed past waypoint 3; rested on waypoint {m} of 60 at t = {d[-1, 0]:.3f} s "
+        f"killed past waypoint 3; rested on waypoint {m} of 60 at t = {traj.t[-1]:.3f} s "
         f"({time.monotonic() - t_kill:.1f} s after the kill, incl. the recorder's exit)\n{rerr}")
     # After a fault reset, a new stream from where the arm is works.
     wp2 = tmp_path / "back.csv"
@@ -204,14 +199,13 @@ def test_ctrl_c_stops_gently_and_keeps_the_recording(fw, channel, tmp_path):
         watch.bus.shutdown()
     assert h.returncode == 130, err
     assert "interrupted: controlled stop" in err
-    d = load(rec)
-    assert np.abs(d[-1, 5:13]).max() == 0, err
-    m = rest_index(d[-1, 1:5], wps)
+    traj = read_trajectory(rec)
+    assert np.abs(traj.v[-1]).max() == 0 and np.abs(traj.a[-1]).max() == 0, err
+    m = rest_index(traj.q[-1], wps)
     # It rests at the end of the segment running or of the next one: the
     # waypoints queued after those are dropped.
     assert 3 <= reached_at_stop <= m <= reached_at_stop + 2 < 60, (m, reached_at_stop)
-    assert np.abs(d[-1, 5:13]).max() == 0
-    viol, _ = checks.check(checks.read_trajectory(str(rec)), wps[:m + 1], LIM["vmax"],
+    viol, _ = checks.check(traj, wps[:m + 1], LIM["vmax"],
                            LIM["amax"], LIM["rate"], rtol=checks.WIRE_RTOL, pos_tol=1e-4,
                            resolution=checks.WIRE)
     assert viol == [], [checks.format_violation(x) for x in viol[:5]]

@@ -6,6 +6,7 @@ import time
 import numpy as np
 
 from conftest import OUT, VECTORS, host, plan_c
+from parablend.io.trajectory_csv import read_trajectory
 
 # The protocol's promise (docs/protocol.md section 4): a recording verifies
 # to 1e-4 deg, 1e-3 deg/s and 1e-2 deg/s^2.
@@ -13,11 +14,11 @@ TOL_Q, TOL_V, TOL_A = 1e-4, 1e-3, 1e-2
 
 
 def load_csv(text_or_path):
-    if hasattr(text_or_path, "read_text"):
-        text_or_path = text_or_path.read_text()
-    lines = text_or_path.strip().splitlines()
-    assert lines[0] == "t," + ",".join(f"{p}{j}" for p in "qva" for j in range(1, 5))
-    return np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    """A per-tick CSV (a path, or the planner's output text) of 4 joints as
+    one array of rows t,q1..q4,v1..v4,a1..a4 (parablend.io's reader)."""
+    traj = read_trajectory(text_or_path.encode() if isinstance(text_or_path, str) else text_or_path)
+    assert traj.q.shape[1] == 4
+    return np.column_stack([traj.t, traj.q, traj.v, traj.a])
 
 
 def assert_same_trajectory(rec, ref):

@@ -66,7 +66,10 @@ instruction per cycle; the deepest stack below the bench loop; and the
 image's flash and RAM (arm-none-eabi-size, the core's share from the map).
 Raw image output: OUT/qemu-NAME.txt.
 
-Standard library only: runs with the system python3.
+check reads the waypoint files and the host planner's output with the
+host package's readers (parablend.io: one reader per format), so it runs
+with the .venv's python (make check-qemu); bench needs the standard library
+only.
 """
 import argparse
 import csv
@@ -153,11 +156,9 @@ def read_cases(paths):
 
 
 def read_waypoints(path):
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
-    head = [c.strip() for c in rows[0]]
-    cols = [head.index("q%d" % (j + 1)) for j in range(4)]
-    return [[float(r[c]) for c in cols] for r in rows[1:]]
+    """The waypoints' q rows as lists of floats (docs/csv.md)."""
+    from parablend.io.waypoint_csv import read_waypoint_lists
+    return read_waypoint_lists(path)[0]
 
 
 def host_plan(plan, vec_dir, case):
@@ -169,13 +170,10 @@ def host_plan(plan, vec_dir, case):
                           stdin=subprocess.DEVNULL)
     if proc.returncode != 0:
         die("host: %s: %s" % (" ".join(cmd), proc.stderr.strip()))
-    rate = int(case["rate"])
-    ticks, rows = [], []
-    for line in proc.stdout.splitlines()[1:]:
-        vals = [float(x) for x in line.split(",")]
-        ticks.append(int(round(vals[0] * rate)))
-        rows.append(vals[1:])
-    return ticks, rows
+    from parablend.io.trajectory_csv import read_trajectory
+    traj = read_trajectory(proc.stdout.encode(), " ".join(cmd))
+    rows = [q + v + a for q, v, a in zip(traj.q.tolist(), traj.v.tolist(), traj.a.tolist())]
+    return [int(round(t * int(case["rate"]))) for t in traj.t.tolist()], rows
 
 
 def parse_plan_output(out):
