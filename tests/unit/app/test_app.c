@@ -759,8 +759,35 @@ static void test_link_down_timer(void **state)
     assert_true(app.held_q[0] == (pb_real_t)8.0f);
 }
 
-/* With a clock and HB_TIMEOUT_MS set, silence in RUNNING faults the device. */
+/* After a fault: FAULT_RESET (CONFIGURED, no fault code), then a new stream
+ * from where the arm rests back to 0 runs to FINISHED. hb: a HEARTBEAT sent
+ * every 1 ms tick (a heartbeat timeout is configured), or NULL. */
+static void fault_reset_and_return(const uint8_t hb[2])
+{
+    control(PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE, PB_PROTO_VERSION, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
+    assert_int_equal(app.fault, PARABLEND_CAN_STATUS_FAULT_CODE_NONE_CHOICE);
+    waypoint_deg(0, (double)app.held_q[0], (double)app.held_q[1], (double)app.held_q[2],
+                 (double)app.held_q[3]);
+    waypoint_deg(1, 0, 0, 0, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    for (int k = 0; k < 100000 && app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE; k++) {
+        if (hb != NULL) {
+            fk.now_us += 1000u;
+            host_send(ID(HEARTBEAT), hb, 2);
+            poll();
+        }
+        pb_app_tick(&app);
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    PBT_NEAR(app.held_q[0], 0.0, 1e-9);
+}
 
+/* With a clock and HB_TIMEOUT_MS set, silence in RUNNING faults the device. */
 static void test_heartbeat_timeout(void **state)
 {
     (void)state;
@@ -817,23 +844,7 @@ static void test_heartbeat_timeout(void **state)
     PBT_NEAR(prev_q, 10.0, 1e-4);
     assert_true(ticks > 500); /* it moved on to waypoint 2, 5 deg on */
     /* After a fault reset a new stream works. */
-    control(PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE, PB_PROTO_VERSION, 0);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
-    waypoint_deg(0, 10, 0, 0, 0);
-    waypoint_deg(1, 0, 0, 0, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
-    for (int k = 0; k < 100000 && app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE; k++) {
-        fk.now_us += 1000u;
-        host_send(ID(HEARTBEAT), hb, 2);
-        poll();
-        pb_app_tick(&app);
-    }
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
-    PBT_NEAR(app.held_q[0], 0.0, 1e-9);
+    fault_reset_and_return(hb);
 }
 
 /* STOP while running: the core's controlled stop (C8). With eight waypoints
@@ -959,23 +970,7 @@ static long quick_stop_run(int stop_tick)
         assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
     }
     /* FAULT_RESET, then a new stream from where it rests. */
-    control(PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE, PB_PROTO_VERSION, 0);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_CONFIGURED_CHOICE);
-    assert_int_equal(app.fault, PARABLEND_CAN_STATUS_FAULT_CODE_NONE_CHOICE);
-    const double h0 = (double)app.held_q[0], h1 = (double)app.held_q[1], h2 = (double)app.held_q[2],
-                 h3 = (double)app.held_q[3];
-    waypoint_deg(0, h0, h1, h2, h3);
-    waypoint_deg(1, 0, 0, 0, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
-    for (int k = 0; k < 100000 && app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE; k++) {
-        pb_app_tick(&app);
-    }
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
-    PBT_NEAR(app.held_q[0], 0.0, 1e-9);
+    fault_reset_and_return(NULL);
     assert_int_equal(rejects_since(0, &(struct parablend_can_reject_t){0}), 1); /* the waypoint after QUICK_STOP */
     return after;
 }
