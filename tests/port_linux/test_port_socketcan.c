@@ -146,6 +146,21 @@ static char g_cmd[512];
 
 /* ---- tests ---------------------------------------------------------------- */
 
+/* A device socket and a host socket on one block of the test's interface,
+ * once the bus has settled; and both closed again. */
+static void open_pair(pb_sc_t *dev, pb_port_t *pd, pb_sc_t *host, pb_port_t *ph)
+{
+    settle();
+    open_sc(dev, pd, BASE);
+    open_sc(host, ph, BASE);
+}
+
+static void close_pair(pb_sc_t *dev, pb_sc_t *host)
+{
+    pb_sc_close(dev);
+    pb_sc_close(host);
+}
+
 /* First, so that a missing interface is the first thing the log says. */
 static void test_vcan_present(void **state)
 {
@@ -185,11 +200,9 @@ static void test_open_errors(void **state)
 static void test_roundtrip(void **state)
 {
     (void)state;
-    settle();
     pb_sc_t dev, host;
     pb_port_t pd, ph;
-    open_sc(&dev, &pd, BASE);
-    open_sc(&host, &ph, BASE);
+    open_pair(&dev, &pd, &host, &ph);
     uint32_t id = 0;
     uint8_t d[8], len = 0;
     assert_int_equal(pd.can_recv(pd.ctx, &id, d, &len), 0); /* empty */
@@ -234,8 +247,7 @@ static void test_roundtrip(void **state)
     usleep(2000);
     const uint32_t dt = pd.now_us(pd.ctx) - t0;
     assert_true(dt >= 2000u && dt < 10000000u);
-    pb_sc_close(&dev);
-    pb_sc_close(&host);
+    close_pair(&dev, &host);
 }
 
 /* The kernel filter: other blocks, extended and remote frames never reach
@@ -280,12 +292,10 @@ static void test_filter(void **state)
 static void test_rx_overflow(void **state)
 {
     (void)state;
-    settle();
     enum { BURST = 200 };
     pb_sc_t dev, host;
     pb_port_t pd, ph;
-    open_sc(&dev, &pd, BASE);
-    open_sc(&host, &ph, BASE);
+    open_pair(&dev, &pd, &host, &ph);
     int one = 1; /* the kernel rounds it up to its minimum, a few frames */
     assert_int_equal(setsockopt(dev.fd, SOL_SOCKET, SO_RCVBUF, &one, sizeof one), 0);
     uint8_t d[8] = {0};
@@ -337,8 +347,7 @@ static void test_rx_overflow(void **state)
     }
     assert_int_equal(app.rx_overflows, 1u);
     assert_true(frames >= 2);
-    pb_sc_close(&dev);
-    pb_sc_close(&host);
+    close_pair(&dev, &host);
 }
 
 /* Arguments the port refuses, and a closed socket: -PB_PORT_EIO. */
@@ -418,12 +427,10 @@ static void test_tx_full_is_busy(void **state)
 static void test_link_down_is_transient(void **state)
 {
     (void)state;
-    settle();
     const char *ch = channel();
     pb_sc_t sc, host;
     pb_port_t port, ph;
-    open_sc(&sc, &port, BASE);
-    open_sc(&host, &ph, BASE);
+    open_pair(&sc, &port, &host, &ph);
     const uint8_t d[8] = {0};
     int rc[30];
     for (int i = 0; i < 30; i++) {
@@ -471,8 +478,7 @@ static void test_link_down_is_transient(void **state)
     assert_true(down_dev <= 1);
     printf("link down: 10 sends -> -PB_PORT_ELINK (1 outage), then 20 delivered; link-down reports "
            "on receive: %d (host socket), %d (sending socket)\n", down, down_dev);
-    pb_sc_close(&sc);
-    pb_sc_close(&host);
+    close_pair(&sc, &host);
 }
 
 /* The app over the port while the link is down and up: nothing faults, the
@@ -481,12 +487,10 @@ static void test_link_down_is_transient(void **state)
 static void test_link_down_app_recovers(void **state)
 {
     (void)state;
-    settle();
     const char *ch = channel();
     pb_sc_t sc, host;
     pb_port_t port, ph;
-    open_sc(&sc, &port, BASE);
-    open_sc(&host, &ph, BASE);
+    open_pair(&sc, &port, &host, &ph);
     static pb_app_t app;
     assert_int_equal(pb_app_init(&app, &port, BASE), PB_OK);
     assert_int_equal(pb_app_tick(&app), PB_OK); /* boot STATUS */
@@ -518,8 +522,7 @@ static void test_link_down_app_recovers(void **state)
     assert_true(status >= 2);
     printf("link down under the app: %u sends refused in %u outage(s), state IDLE throughout, "
            "%d STATUS received\n", (unsigned)refused, (unsigned)sc.link_downs, status);
-    pb_sc_close(&sc);
-    pb_sc_close(&host);
+    close_pair(&sc, &host);
 }
 
 /* A bus-off error frame (vcan has no controller, so one is sent by hand):

@@ -425,3 +425,20 @@ void pbt_random_case(uint64_t *state, pbt_case_t *c, int max_wp)
                                                    : PB_R(0.0);
     }
 }
+
+long pbt_random_stop_case(uint64_t *state, pbt_case_t *c, int max_wp)
+{
+    pbt_random_case(state, c, max_wp);
+    int rc;
+    const long total = pbt_run(c, NULL, &rc);
+    if (rc != PB_OK || total < 1) {
+        return -1;
+    }
+    return 1 + (long)(pbt_rand(state) % (uint64_t)total);
+}
+
+long pbt_env_long(const char *name, long dflt)
+{
+    const char *s = getenv(name);
+    return (s != NULL && *s != '\0') ? strtol(s, NULL, 10) : dflt;
+}

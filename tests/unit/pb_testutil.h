@@ -73,4 +73,12 @@ double pbt_uniform(uint64_t *state, double lo, double hi);
 /// A random case of the property test (sizes documented in test_property.c).
 void pbt_random_case(uint64_t *state, pbt_case_t *c, int max_wp);
 
+/// A random case (pbt_random_case) and a random tick of its plain run,
+/// 1 .. its ticks: where a test stops it; -1 if that run fails.
+long pbt_random_stop_case(uint64_t *state, pbt_case_t *c, int max_wp);
+
+/// The number in environment variable `name` (e.g. a case count), or dflt
+/// when it is unset or empty.
+long pbt_env_long(const char *name, long dflt);
+
 #endif

@@ -32,10 +32,15 @@ typedef struct {
     long ticks, starved_plans, pushes, stops;
 } bounds_t;
 
-static long env_long(const char *name, long dflt)
+/* After a call that began with plans_total == before: it planned at most
+ * one segment (planner.h); *most keeps the most any such call planned. */
+static void note_plans(uint32_t before, uint32_t *most)
 {
-    const char *s = getenv(name);
-    return (s != NULL && *s != '\0') ? strtol(s, NULL, 10) : dflt;
+    const uint32_t n = g_p.plans_total - before;
+    assert_true(n <= 1u);
+    if (n > *most) {
+        *most = n;
+    }
 }
 
 static void push_one(const pbt_case_t *c, int *pushed, bounds_t *b)
@@ -48,21 +53,13 @@ static void push_one(const pbt_case_t *c, int *pushed, bounds_t *b)
     wp.tag = (uint32_t)*pushed;
     const uint32_t n0 = g_p.plans_total;
     assert_int_equal(pb_push(&g_p, &wp), PB_OK);
-    const uint32_t n = g_p.plans_total - n0;
-    assert_true(n <= 1u);
-    if (n > b->push) {
-        b->push = n;
-    }
+    note_plans(n0, &b->push);
     b->pushes++;
     (*pushed)++;
     if (*pushed == c->n_wp) {
         const uint32_t e0 = g_p.plans_total;
         assert_int_equal(pb_end_stream(&g_p), PB_OK);
-        const uint32_t e = g_p.plans_total - e0;
-        assert_true(e <= 1u);
-        if (e > b->end) {
-            b->end = e;
-        }
+        note_plans(e0, &b->end);
     }
 }
 
@@ -104,11 +101,7 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
         if (ticks == stop_at && !stopped) {
             const uint32_t s0 = g_p.plans_total;
             assert_int_equal(pb_stop(&g_p), PB_OK);
-            const uint32_t s = g_p.plans_total - s0;
-            assert_true(s <= 1u);
-            if (s > b->stop) {
-                b->stop = s;
-            }
+            note_plans(s0, &b->stop);
             b->stops++;
             stopped = 1;
         }
@@ -162,8 +155,8 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
 static void test_bounded_plans_per_call(void **state)
 {
     (void)state;
-    const long cases = env_long("PB_BOUNDED_CASES", 1000);
-    uint64_t rng = (uint64_t)env_long("PB_BOUNDED_SEED", 7) * 0x9E3779B97F4A7C15ULL + 1u;
+    const long cases = pbt_env_long("PB_BOUNDED_CASES", 1000);
+    uint64_t rng = (uint64_t)pbt_env_long("PB_BOUNDED_SEED", 7) * 0x9E3779B97F4A7C15ULL + 1u;
     bounds_t b = {0u, 0u, 0u, 0u, 0, 0, 0, 0};
     for (long i = 0; i < cases; i++) {
         pbt_random_case(&rng, &g_case, 30);

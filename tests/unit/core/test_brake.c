@@ -249,8 +249,7 @@ static void test_random_states(void **state)
 {
     (void)state;
     uint64_t rng = 0xB4A4EULL;
-    const char *env = getenv("PB_BRAKE_CASES");
-    const long n = env != NULL ? atol(env) : 3000L;
+    const long n = pbt_env_long("PB_BRAKE_CASES", 3000L);
     long capped = 0;
     for (long i = 0; i < n; i++) {
         double v0, a0, amax, J, vmax;
@@ -341,8 +340,7 @@ static void test_time_optimal_vs_brute_force(void **state)
 {
     (void)state;
     uint64_t rng = 0x0B7151ULL;
-    const char *env = getenv("PB_BRAKE_BF_CASES");
-    const long n = env != NULL ? atol(env) : 400L;
+    const long n = pbt_env_long("PB_BRAKE_BF_CASES", 400L);
     double worst_gap = 0.0;
     for (long i = 0; i < n; i++) {
         const double amax = pbt_uniform(&rng, 5.0, 500.0);
@@ -553,15 +551,11 @@ static void test_random_cases_quick_stopped(void **state)
 {
     (void)state;
     uint64_t rng = 0x9C1C5ULL;
-    const char *env = getenv("PB_QSTOP_CASES");
-    const long n = env != NULL ? atol(env) : 300L;
+    const long n = pbt_env_long("PB_QSTOP_CASES", 300L);
     long capped = 0, bound = 0;
     for (long i = 0; i < n; i++) {
-        pbt_random_case(&rng, &g_case, 12);
-        int rc;
-        const long total = pbt_run(&g_case, NULL, &rc);
-        assert_int_equal(rc, PB_OK);
-        const long t = 1 + (long)(pbt_rand(&rng) % (uint64_t)total);
+        const long t = pbt_random_stop_case(&rng, &g_case, 12);
+        assert_true(t >= 1);
         const long q = run_stopped(&g_case, t, 0, &bound, &capped);
         assert_true(q >= 1 && q <= bound + 1);
     }

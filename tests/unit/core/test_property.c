@@ -19,12 +19,6 @@
 static pbt_case_t g_case;
 static pbt_check_t g_check;
 
-static long env_long(const char *name, long dflt)
-{
-    const char *s = getenv(name);
-    return (s != NULL && *s != '\0') ? strtol(s, NULL, 10) : dflt;
-}
-
 static void print_case(const pbt_case_t *c)
 {
     fprintf(stderr, "case: rate %u ratio %.17g min_ramp %u\n", c->cfg.rate_hz, (double)c->cfg.ratio,
@@ -46,8 +40,8 @@ static void print_case(const pbt_case_t *c)
 static void test_random_sequences(void **state)
 {
     (void)state;
-    const long cases = env_long("PB_PROPERTY_CASES", 10000);
-    uint64_t rng = (uint64_t)env_long("PB_PROPERTY_SEED", 1) * 0x9E3779B97F4A7C15ULL + 1u;
+    const long cases = pbt_env_long("PB_PROPERTY_CASES", 10000);
+    uint64_t rng = (uint64_t)pbt_env_long("PB_PROPERTY_SEED", 1) * 0x9E3779B97F4A7C15ULL + 1u;
     long total_ticks = 0, total_wp = 0;
     double worst_da = 0.0;
     for (long i = 0; i < cases; i++) {

@@ -71,41 +71,45 @@ static void test_min_times_by_hand(void **state)
     PBT_NEAR(pb_seg_min_time(&law, PB_R(0.0), PB_R(0.0), PB_R(0.0), PB_R(10.0), &seg), 0.0, 0.0);
 }
 
+/* pb_seg_fit with the limits of paper_law(), the values given as doubles. */
+static int fit(double us, double ue, double s, double dur, double cap, pb_seg_t *seg)
+{
+    const pb_trans_law_t law = paper_law();
+    return pb_seg_fit(&law, (pb_real_t)us, (pb_real_t)ue, (pb_real_t)s, (pb_real_t)dur, (pb_real_t)cap,
+                      seg);
+}
+
+/* A refit that must succeed and cover the segment exactly; its cruise speed. */
+static double fit_ok(double us, double ue, double s, double dur, double cap)
+{
+    pb_seg_t seg;
+    assert_int_equal(fit(us, ue, s, dur, cap, &seg), PB_FIT_OK);
+    check_profile(&seg, us, ue, s, dur, cap);
+    return (double)seg.c_deg_s;
+}
+
 static void test_refit_covers_exactly(void **state)
 {
     (void)state;
-    const pb_trans_law_t law = paper_law();
-    pb_seg_t seg;
     /* Stretch a 5 deg rest-to-rest move from 1.054 s to 2 s: a slower hump. */
-    assert_int_equal(pb_seg_fit(&law, PB_R(0.0), PB_R(0.0), PB_R(5.0), PB_R(2.0), PB_R(10.0), &seg),
-                     PB_FIT_OK);
-    check_profile(&seg, 0.0, 0.0, 5.0, 2.0, 10.0);
+    (void)fit_ok(0.0, 0.0, 5.0, 2.0, 10.0);
     /* From rest to passing at 9 deg/s in a long segment: a blend. */
-    assert_int_equal(pb_seg_fit(&law, PB_R(0.0), PB_R(9.0), PB_R(5.0), PB_R(1.055), PB_R(10.0), &seg),
-                     PB_FIT_OK);
-    assert_true((double)seg.c_deg_s > 0.0 && (double)seg.c_deg_s < 9.0);
-    check_profile(&seg, 0.0, 9.0, 5.0, 1.055, 10.0);
+    const double blend = fit_ok(0.0, 9.0, 5.0, 1.055, 10.0);
+    assert_true(blend > 0.0 && blend < 9.0);
     /* Passing at 10 both ends but stretched to 0.6 s: a dip. */
-    assert_int_equal(pb_seg_fit(&law, PB_R(10.0), PB_R(10.0), PB_R(5.0), PB_R(0.6), PB_R(10.0), &seg),
-                     PB_FIT_OK);
-    assert_true((double)seg.c_deg_s < 10.0);
-    check_profile(&seg, 10.0, 10.0, 5.0, 0.6, 10.0);
+    assert_true(fit_ok(10.0, 10.0, 5.0, 0.6, 10.0) < 10.0);
 }
 
 static void test_refit_refusals(void **state)
 {
     (void)state;
-    const pb_trans_law_t law = paper_law();
     pb_seg_t seg;
     /* 10 -> 10 over 5 deg in 0.7778 s: even the deepest dip covers 5.05 deg. */
-    assert_int_equal(pb_seg_fit(&law, PB_R(10.0), PB_R(10.0), PB_R(5.0), PB_R(0.7778), PB_R(10.0), &seg),
-                     PB_FIT_TOO_FAST);
+    assert_int_equal(fit(10.0, 10.0, 5.0, 0.7778, 10.0, &seg), PB_FIT_TOO_FAST);
     /* rest to rest 5 deg in 1.0 s < 1.054 s */
-    assert_int_equal(pb_seg_fit(&law, PB_R(0.0), PB_R(0.0), PB_R(5.0), PB_R(1.0), PB_R(10.0), &seg),
-                     PB_FIT_TOO_SLOW);
+    assert_int_equal(fit(0.0, 0.0, 5.0, 1.0, 10.0, &seg), PB_FIT_TOO_SLOW);
     /* no time for the speed change itself */
-    assert_int_equal(pb_seg_fit(&law, PB_R(0.0), PB_R(10.0), PB_R(5.0), PB_R(0.5), PB_R(10.0), &seg),
-                     PB_FIT_TOO_SLOW);
+    assert_int_equal(fit(0.0, 10.0, 5.0, 0.5, 10.0, &seg), PB_FIT_TOO_SLOW);
 }
 
 int main(void)

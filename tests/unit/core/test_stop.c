@@ -147,14 +147,10 @@ static void test_random_cases_stopped_at_random_ticks(void **state)
 {
     (void)state;
     uint64_t rng = 0x5709ULL;
-    const char *env = getenv("PB_STOP_CASES");
-    const long n_cases = env != NULL ? atol(env) : 400L;
+    const long n_cases = pbt_env_long("PB_STOP_CASES", 400L);
     for (long i = 0; i < n_cases; i++) {
-        pbt_random_case(&rng, &g_case, 12);
-        int rc;
-        const long total = pbt_run(&g_case, NULL, &rc);
-        assert_int_equal(rc, PB_OK);
-        const long t = 1 + (long)(pbt_rand(&rng) % (uint64_t)total);
+        const long t = pbt_random_stop_case(&rng, &g_case, 12);
+        assert_true(t >= 1);
         int rest;
         (void)run_with_stop(&g_case, t, &rest);
     }
