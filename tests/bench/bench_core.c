@@ -280,6 +280,27 @@ static void other_tick(suite_t *s, long cs, long local, double ns)
     }
 }
 
+/* One pb_push or pb_tick of the suite, as the mode wants it: alone between
+ * callgrind's zero and a dump labelled "p IDX" / "t IDX" (dump), timed into
+ * ns (SUITE_LIST), or just called. A macro, so that the call measured is
+ * the planner's own, with no wrapper's instructions. */
+#define SUITE_CALL(s, rc, call, dump, kind, idx, ns)                                               \
+    do {                                                                                           \
+        if (dump) {                                                                                \
+            char label_[48];                                                                       \
+            snprintf(label_, sizeof label_, kind " %ld", (idx));                                   \
+            CALLGRIND_ZERO_STATS;                                                                  \
+            (rc) = (call);                                                                         \
+            CALLGRIND_DUMP_STATS_AT(label_);                                                       \
+        } else if ((s)->mode == SUITE_LIST) {                                                      \
+            const int64_t t0_ = now_ns();                                                          \
+            (rc) = (call);                                                                         \
+            (ns) = (double)(now_ns() - t0_);                                                       \
+        } else {                                                                                   \
+            (rc) = (call);                                                                         \
+        }                                                                                          \
+    } while (0)
+
 static int suite_push(suite_t *s, long cs, int *pushed)
 {
     const pbt_case_t *c = &g_suite_case;
@@ -293,20 +314,8 @@ static int suite_push(suite_t *s, long cs, int *pushed)
                      g_cand_p[s->next_p].idx == s->push_idx;
     int rc;
     double ns = 0.0;
-    if (dump) {
-        char label[48];
-        snprintf(label, sizeof label, "p %ld", s->push_idx);
-        CALLGRIND_ZERO_STATS;
-        rc = pb_push(&g_planner, &wp);
-        CALLGRIND_DUMP_STATS_AT(label);
-        s->next_p++;
-    } else if (s->mode == SUITE_LIST) {
-        const int64_t t0 = now_ns();
-        rc = pb_push(&g_planner, &wp);
-        ns = (double)(now_ns() - t0);
-    } else {
-        rc = pb_push(&g_planner, &wp);
-    }
+    SUITE_CALL(s, rc, pb_push(&g_planner, &wp), dump, "p", s->push_idx, ns);
+    s->next_p += dump;
     if (rc != PB_OK) {
         fprintf(stderr, "bench_core: suite case %ld: pb_push(%d) failed: %d\n", cs, *pushed, rc);
         return -1;
@@ -365,20 +374,8 @@ static int suite_case(suite_t *s, long cs)
         const int dump = s->mode == SUITE_MEASURE && s->next_t < g_n_cand_t &&
                          g_cand_t[s->next_t].idx == s->tick_idx;
         double ns = 0.0;
-        if (dump) {
-            char label[48];
-            snprintf(label, sizeof label, "t %ld", s->tick_idx);
-            CALLGRIND_ZERO_STATS;
-            rc = pb_tick(&g_planner, &sp);
-            CALLGRIND_DUMP_STATS_AT(label);
-            s->next_t++;
-        } else if (s->mode == SUITE_LIST) {
-            const int64_t t0 = now_ns();
-            rc = pb_tick(&g_planner, &sp);
-            ns = (double)(now_ns() - t0);
-        } else {
-            rc = pb_tick(&g_planner, &sp);
-        }
+        SUITE_CALL(s, rc, pb_tick(&g_planner, &sp), dump, "t", s->tick_idx, ns);
+        s->next_t += dump;
         if (rc < 0) {
             fprintf(stderr, "bench_core: suite case %ld: pb_tick failed: %d\n", cs, rc);
             return -1;
