@@ -73,6 +73,14 @@ static void encode_joint(uint32_t tick, float q, float v, float a, pb_proto_sp_j
         (dst).acc = (src).acc;                                                                     \
     } while (0)
 
+/* The cases of a switch over joint 1..4, each doing X(n) for SETPOINT_Jn:
+ * the generated codec has a struct and functions per message. */
+#define PB_PROTO_EACH_J(X)                                                                         \
+    case 1: X(1); break;                                                                           \
+    case 2: X(2); break;                                                                           \
+    case 3: X(3); break;                                                                           \
+    case 4: X(4); break;
+
 #define PB_PROTO_PACK_J(n)                                                                         \
     do {                                                                                           \
         struct parablend_can_setpoint_j##n##_t m;                                                  \
@@ -87,10 +95,7 @@ int pb_proto_pack_sp_joint(uint32_t tick, int joint, float q_deg, float v_deg_s,
     int rc = PB_ERR_ARG;
     encode_joint(tick, q_deg, v_deg_s, a_deg_s2, &r);
     switch (joint) {
-    case 1: PB_PROTO_PACK_J(1); break;
-    case 2: PB_PROTO_PACK_J(2); break;
-    case 3: PB_PROTO_PACK_J(3); break;
-    case 4: PB_PROTO_PACK_J(4); break;
+    PB_PROTO_EACH_J(PB_PROTO_PACK_J)
     default: return PB_ERR_ARG;
     }
     return rc == 8 ? (int)r.sat : PB_ERR_ARG;
@@ -111,10 +116,7 @@ int pb_proto_unpack_sp_joint(int joint, const uint8_t *data, size_t len, pb_prot
         return PB_ERR_ARG;
     }
     switch (joint) {
-    case 1: PB_PROTO_UNPACK_J(1); break;
-    case 2: PB_PROTO_UNPACK_J(2); break;
-    case 3: PB_PROTO_UNPACK_J(3); break;
-    case 4: PB_PROTO_UNPACK_J(4); break;
+    PB_PROTO_EACH_J(PB_PROTO_UNPACK_J)
     default: return PB_ERR_ARG;
     }
     return 0;
