@@ -1034,6 +1034,19 @@ static void tm_expect(const tm_ref_t *r, const struct parablend_can_timing_t *t)
     assert_int_equal(t->mean_latency_us, (uint16_t)(mean > 65535.0 ? 65535.0 : mean));
 }
 
+/* START in timer mode: RUNNING, with the TIMING counters at 0 (they restart
+ * at every START). */
+static void start_timer_mode(void)
+{
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
+            PARABLEND_CAN_CONTROL_START_MODE_TIMER_CHOICE);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    assert_int_equal(app.tm_missed_ticks, 0u);
+    assert_int_equal(app.tm_worst_lat_us, 0u);
+    assert_int_equal(app.tm_wakeups, 0u);
+}
+
 /* Timer mode: TIMING with every periodic STATUS (100 ticks at 1 kHz), the
  * port's numbers accumulated since START, a final one on FINISHED; then a
  * new stream starts from zero. */
@@ -1046,12 +1059,7 @@ static void test_timing_timer(void **state)
     pb_app_tick(&app);
     poll();
     control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
-            PARABLEND_CAN_CONTROL_START_MODE_TIMER_CHOICE);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
-    assert_int_equal(app.tm_missed_ticks, 0u);
-    assert_int_equal(app.tm_wakeups, 0u);
+    start_timer_mode();
 
     tm_ref_t ref = {0, 0, 0, 0};
     struct parablend_can_timing_t t;
@@ -1098,13 +1106,7 @@ static void test_timing_timer(void **state)
     /* A new stream: the counters restart at START. */
     waypoint_deg(0, 5, 0, 0, 0);
     waypoint_deg(1, 0, 0, 0, 0);
-    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
-            PARABLEND_CAN_CONTROL_START_MODE_TIMER_CHOICE);
-    poll();
-    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
-    assert_int_equal(app.tm_missed_ticks, 0u);
-    assert_int_equal(app.tm_worst_lat_us, 0u);
-    assert_int_equal(app.tm_wakeups, 0u);
+    start_timer_mode();
     tm_ref_t ref2 = {0, 0, 0, 0};
     mark = fk.tx_n;
     for (int k = 0; k < 100; k++) {

@@ -29,6 +29,24 @@ static pb_waypoint_t wp_of(const pb_real_t *q, pb_real_t speed)
     return wp;
 }
 
+/* g_p at rest at 0 with the default configuration. */
+static void init_default(void)
+{
+    pb_config_t cfg;
+    pb_config_default(&cfg);
+    assert_int_equal(pb_init(&g_p, &cfg, zero_q), PB_OK);
+}
+
+/* Pushes a waypoint with joint 1 at q1_deg, the others at 0; returns it. */
+static pb_waypoint_t push_j1(pb_real_t q1_deg, pb_real_t speed_deg_s)
+{
+    pb_real_t q[PB_JOINTS] = {0};
+    q[0] = q1_deg;
+    pb_waypoint_t wp = wp_of(q, speed_deg_s);
+    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    return wp;
+}
+
 static void test_config_refusals(void **state)
 {
     (void)state;
@@ -79,13 +97,8 @@ static void test_push_refusals_change_nothing(void **state)
 {
     (void)state;
     static pb_planner_t before;
-    pb_config_t cfg;
-    pb_config_default(&cfg);
-    assert_int_equal(pb_init(&g_p, &cfg, zero_q), PB_OK);
-    pb_real_t q[PB_JOINTS] = {0};
-    q[0] = PB_R(5.0);
-    pb_waypoint_t wp = wp_of(q, PB_R(0.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    init_default();
+    pb_waypoint_t wp = push_j1(PB_R(5.0), PB_R(0.0));
     memcpy(&before, &g_p, sizeof g_p);
     assert_int_equal(pb_push(NULL, &wp), PB_ERR_ARG);
     assert_int_equal(pb_push(&g_p, NULL), PB_ERR_ARG);
@@ -106,9 +119,7 @@ static void test_push_refusals_change_nothing(void **state)
     assert_memory_equal(&before, &g_p, sizeof g_p);
     /* fill the ring: the next push is refused, nothing changes */
     for (uint32_t i = 1; i < (uint32_t)PB_RING_CAP; i++) {
-        q[0] = (pb_real_t)(5.0 * (i % 2u));
-        wp = wp_of(q, PB_R(0.0));
-        assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+        wp = push_j1((pb_real_t)(5.0 * (i % 2u)), PB_R(0.0));
     }
     assert_int_equal(pb_free_slots(&g_p), 0u);
     memcpy(&before, &g_p, sizeof g_p);
@@ -211,16 +222,9 @@ static void test_fig5(void **state)
     (void)state;
     /* 0 -> 5 -> 10 deg, 10 deg/s then 5 deg/s: pass 5 deg at 10 deg/s,
      * slow to 5 deg/s, rest at 10 deg. */
-    pb_config_t cfg;
-    pb_config_default(&cfg);
-    assert_int_equal(pb_init(&g_p, &cfg, zero_q), PB_OK);
-    pb_real_t q[PB_JOINTS] = {0};
-    q[0] = PB_R(5.0);
-    pb_waypoint_t wp = wp_of(q, PB_R(10.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
-    q[0] = PB_R(10.0);
-    wp = wp_of(q, PB_R(5.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    init_default();
+    (void)push_j1(PB_R(5.0), PB_R(10.0));
+    (void)push_j1(PB_R(10.0), PB_R(5.0));
     assert_int_equal(pb_end_stream(&g_p), PB_OK);
     pb_setpoint_t sp;
     int status, reached = 0;
@@ -279,20 +283,13 @@ static void test_long_stream(void **state)
 static void test_starved_rest_and_resume(void **state)
 {
     (void)state;
-    pb_config_t cfg;
-    pb_config_default(&cfg);
-    assert_int_equal(pb_init(&g_p, &cfg, zero_q), PB_OK);
+    init_default();
     pb_setpoint_t sp;
     /* nothing pushed yet: at rest, starved */
     assert_int_equal(pb_tick(&g_p, &sp), PB_STARVED);
     PBT_NEAR(sp.q_deg[0], 0.0, 0.0);
-    pb_real_t q[PB_JOINTS] = {0};
-    q[0] = PB_R(5.0);
-    pb_waypoint_t wp = wp_of(q, PB_R(0.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
-    q[0] = PB_R(10.0);
-    wp = wp_of(q, PB_R(0.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    (void)push_j1(PB_R(5.0), PB_R(0.0));
+    (void)push_j1(PB_R(10.0), PB_R(0.0));
     /* joint 1 passes 5 deg moving (10 is known), then must stop at 10 */
     int status;
     double qmax = 0.0, v5 = -1.0;
@@ -315,9 +312,7 @@ static void test_starved_rest_and_resume(void **state)
     PBT_NEAR(sp.v_deg_s[0], 0.0, 0.0);
     assert_true(qmax <= 10.0);        /* ... never past it */
     /* more arrives: it resumes from rest and finishes */
-    q[0] = PB_R(20.0);
-    wp = wp_of(q, PB_R(0.0));
-    assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    (void)push_j1(PB_R(20.0), PB_R(0.0));
     assert_int_equal(pb_end_stream(&g_p), PB_OK);
     pb_setpoint_t prev = sp;
     long n = 0;
