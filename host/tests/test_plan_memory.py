@@ -12,7 +12,7 @@ import os
 import subprocess
 import sys
 
-from test_cli_inputs import PLAN_BIN, ROOT, tool
+from test_cli_inputs import ROOT, tool
 
 ROWS = 200_000
 BOUND_KB = 300 * 1024
@@ -62,5 +62,5 @@ def test_reference_on_200000_rows_in_bounded_memory(tmp_path):
     out.unlink()
     # the same ticks as the C tool (which streams too)
     c_out = tmp_path / "c.csv"
-    assert peak_kb([str(PLAN_BIN), "-o", str(c_out), str(src)]) < BOUND_KB
+    assert peak_kb(tool("c") + ["-o", str(c_out), str(src)]) < BOUND_KB
     assert count_lines(c_out) == n_ref > ROWS + 1000 * 400
