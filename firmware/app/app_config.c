@@ -20,27 +20,32 @@ static const range_fn_t QMIN_OK[4] = {parablend_can_config_qmin1_is_in_range, pa
 static const range_fn_t QMAX_OK[4] = {parablend_can_config_qmax1_is_in_range, parablend_can_config_qmax2_is_in_range,
                                       parablend_can_config_qmax3_is_in_range, parablend_can_config_qmax4_is_in_range};
 
-/* The items COMMIT needs (CONFIG_INCOMPLETE): VmaxN and AmaxN (indices
- * 4..11). They are the arm's own limits, and no default is safe for every
- * arm; every other item has the default pb_app_init() stages (C5,
- * docs/protocol.md section 3, CONFIG). */
-#define REQUIRED_ITEMS 0x00000FF0u
+/* The items 1..N_GLOBAL (RATIO .. TELEMETRY_EVERY) come first in items_set,
+ * then the per-joint ones, four each. */
+#define N_GLOBAL ((int)PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE)
 
-/* Item -> index 0..23 of items_set, or -1 for an item not in the table. */
+/* The items COMMIT needs (CONFIG_INCOMPLETE): VmaxN and AmaxN (indices
+ * N_GLOBAL .. N_GLOBAL + 7). They are the arm's own limits, and no default
+ * is safe for every arm; every other item has the default pb_app_init()
+ * stages (C5, docs/protocol.md section 3, CONFIG). */
+#define REQUIRED_ITEMS ((uint32_t)0xFFu << N_GLOBAL)
+
+/* Item -> index 0..PB_APP_N_ITEMS-1 of items_set, or -1 for an item not in
+ * the table. */
 static int item_index(uint8_t item)
 {
-    if (item >= 1u && item <= 4u) {
+    if (item >= 1u && item <= (unsigned)N_GLOBAL) {
         return item - 1;
     }
     if (item >= 16u && item <= 83u && (item & 15u) < 4u) {
-        return 4 + (item / 16 - 1) * 4 + (item & 15);
+        return N_GLOBAL + (item / 16 - 1) * 4 + (item & 15);
     }
     return -1;
 }
 
 static uint8_t index_item(int i)
 {
-    return (uint8_t)(i < 4 ? i + 1 : 16 * ((i - 4) / 4 + 1) + (i - 4) % 4);
+    return (uint8_t)(i < N_GLOBAL ? i + 1 : 16 * ((i - N_GLOBAL) / 4 + 1) + (i - N_GLOBAL) % 4);
 }
 
 /* Stages one item's value; 0, or -1 if out of range (VALUE_RANGE). */
@@ -66,6 +71,10 @@ static int stage_item(pb_app_cfg_t *c, const struct parablend_can_config_t *m)
         case PARABLEND_CAN_CONFIG_ITEM_MIN_RAMP_TICKS_CHOICE:
             if (!parablend_can_config_min_ramp_ticks_is_in_range(m->min_ramp_ticks)) return -1;
             c->pc.min_ramp_ticks = m->min_ramp_ticks;
+            return 0;
+        case PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE:
+            if (!parablend_can_config_telemetry_every_is_in_range(m->telemetry_every)) return -1;
+            c->telemetry_every = m->telemetry_every; /* C18 */
             return 0;
         default: /* HB_TIMEOUT_MS */
             if (!parablend_can_config_hb_timeout_ms_is_in_range(m->hb_timeout_ms)) return -1;

@@ -8,6 +8,17 @@
 
 #include <string.h>
 
+/* 1 if the frame has its DBC length; else the BAD_LENGTH REJECT (Info =
+ * the length expected, docs/protocol.md section 8) and 0. */
+static int length_ok(pb_app_t *a, uint32_t id, uint8_t len, uint8_t want)
+{
+    if (len != want) {
+        pb_appi_reject(a, id, R_(BAD_LENGTH), 0u, 0u, want);
+        return 0;
+    }
+    return 1;
+}
+
 static void on_control(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
 {
     struct parablend_can_control_t m;
@@ -41,6 +52,10 @@ static void on_control(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
     }
     if (m.proto_version != PB_PROTO_VERSION) {
         pb_appi_reject(a, id, R_(VERSION_MISMATCH), m.command, 0u, PB_PROTO_VERSION);
+        return;
+    }
+    if (m.command == PARABLEND_CAN_CONTROL_COMMAND_REPORT_CHOICE) {
+        pb_appi_report_request(a); /* any state, any session: it changes nothing (C17) */
         return;
     }
     if (m.command != PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE && m.session != a->session) {
@@ -78,8 +93,7 @@ static void on_control(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
 static void on_heartbeat(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
 {
     struct parablend_can_heartbeat_t m;
-    if (len != PARABLEND_CAN_HEARTBEAT_LENGTH) {
-        pb_appi_reject(a, id, R_(BAD_LENGTH), 0u, 0u, PARABLEND_CAN_HEARTBEAT_LENGTH);
+    if (!length_ok(a, id, len, PARABLEND_CAN_HEARTBEAT_LENGTH)) {
         return;
     }
     (void)parablend_can_heartbeat_unpack(&m, d, len);
@@ -93,8 +107,7 @@ static void on_heartbeat(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len
 static void on_sync(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
 {
     struct parablend_can_sync_t m;
-    if (len != PARABLEND_CAN_SYNC_LENGTH) {
-        pb_appi_reject(a, id, R_(BAD_LENGTH), 0u, 0u, PARABLEND_CAN_SYNC_LENGTH);
+    if (!length_ok(a, id, len, PARABLEND_CAN_SYNC_LENGTH)) {
         return;
     }
     (void)parablend_can_sync_unpack(&m, d, len);
@@ -120,7 +133,7 @@ static void on_frame(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
     case PARABLEND_CAN_WAYPOINT_FRAME_ID: pb_appi_on_waypoint(a, id, d, len); break;
     case PARABLEND_CAN_CONFIG_FRAME_ID: pb_appi_on_config(a, id, d, len); break;
     default:
-        if (dbc > PARABLEND_CAN_TIMING_FRAME_ID) { /* reserved 0xD..0xF */
+        if (dbc > PARABLEND_CAN_REPORT_FRAME_ID) { /* reserved 0xE..0xF */
             pb_appi_reject(a, id, R_(UNKNOWN_ID), 0u, 0u, (uint16_t)(dbc - PB_PROTO_DBC_BASE));
         } /* else another block, or a device -> host offset: ignored (C10) */
         break;

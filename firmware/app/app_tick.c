@@ -6,6 +6,8 @@
 
 #if PB_JOINTS == PB_PROTO_JOINTS
 
+#include <string.h>
+
 void pb_appi_motion_tick(pb_app_t *a)
 {
     pb_setpoint_t sp;
@@ -14,17 +16,25 @@ void pb_appi_motion_tick(pb_app_t *a)
         pb_appi_ev_tick_result(a, rc); /* FAULTED, no setpoints */
         return;
     }
-    if (a->sp_pending > 0u) {
-        /* the last tick's frames never all went out (C3) */
-        if (a->late_ticks < 255u) {
-            a->late_ticks++;
+    /* Telemetry every N ticks (C18): every tick is computed and counted, its
+     * frames queued on a multiple of N and on the tick that ends at rest. */
+    const uint32_t every = a->active.telemetry_every;
+    const int send = every <= 1u || sp.tick % every == 0u || rc == PB_FINISHED;
+    uint8_t data[PB_PROTO_JOINTS][8];
+    const unsigned sat = pb_proto_pack_setpoint(&sp, data);
+    if (send) {
+        if (a->sp_pending > 0u) {
+            /* the last sent tick's frames never all went out (C3) */
+            if (a->late_ticks < 255u) {
+                a->late_ticks++;
+            }
+            if (a->lost_ticks < UINT32_MAX) {
+                a->lost_ticks++;
+            }
         }
-        if (a->lost_ticks < UINT32_MAX) {
-            a->lost_ticks++;
-        }
+        memcpy(a->sp_data, data, sizeof data);
+        a->sp_pending = (uint8_t)PB_PROTO_JOINTS;
     }
-    const unsigned sat = pb_proto_pack_setpoint(&sp, a->sp_data);
-    a->sp_pending = (uint8_t)PB_PROTO_JOINTS;
     if (sat != 0u) {
         a->saturated = 1u;
         if (a->sat_ticks < 255u) {

@@ -6,6 +6,8 @@
 
 #if PB_JOINTS == PB_PROTO_JOINTS
 
+#include <string.h>
+
 int pb_appi_send(pb_app_t *a, uint32_t dbc_id, const uint8_t *d, uint8_t len)
 {
     const int rc = a->port.can_send(a->port.ctx, pb_proto_id(a->base, dbc_id), d, len);
@@ -99,6 +101,87 @@ static void send_timing(pb_app_t *a)
     }
 }
 
+#define HELD12 PARABLEND_CAN_REPORT_ITEM_HELD_Q1_Q2_CHOICE
+#define HELD34 PARABLEND_CAN_REPORT_ITEM_HELD_Q3_Q4_CHOICE
+
+/* The REPORT frames in the order they go out (C17): where the joints are
+ * held, then every CONFIG item of the active configuration. */
+static const uint8_t REPORT_ITEMS[] = {HELD12, HELD34, 1u,  2u,  3u,  4u,  5u,  16u, 17u, 18u, 19u, 32u, 33u, 34u,
+                                       35u,    48u,    49u, 50u, 51u, 64u, 65u, 66u, 67u, 80u, 81u, 82u, 83u};
+#define N_REPORT (sizeof REPORT_ITEMS / sizeof REPORT_ITEMS[0])
+
+/* Joint j's held position as a SETPOINT frame carries it (saturating,
+ * docs/protocol.md section 3), so a host that sends it back as Seq 0 meets
+ * START_MISMATCH's 1e-4 deg whatever the float rounding. */
+static int32_t held_raw(const pb_app_t *a, int j)
+{
+    uint8_t d[8];
+    pb_proto_sp_joint_t sj;
+    (void)pb_proto_pack_sp_joint(0u, j + 1, (float)a->held_q[j], 0.0f, 0.0f, d);
+    (void)pb_proto_unpack_sp_joint(j + 1, d, sizeof d, &sj);
+    return sj.pos;
+}
+
+static void fill_report(const pb_app_t *a, uint8_t item, struct parablend_can_report_t *m)
+{
+    const pb_app_cfg_t *c = &a->active;
+    float *const per[5][4] = {{&m->vmax1, &m->vmax2, &m->vmax3, &m->vmax4},
+                              {&m->amax1, &m->amax2, &m->amax3, &m->amax4},
+                              {&m->jmax1, &m->jmax2, &m->jmax3, &m->jmax4},
+                              {&m->qmin1, &m->qmin2, &m->qmin3, &m->qmin4},
+                              {&m->qmax1, &m->qmax2, &m->qmax3, &m->qmax4}};
+    const int j = item & 15;
+    memset(m, 0, sizeof *m);
+    m->item = item;
+    m->valid = a->cfg_valid;
+    switch (item >> 4) {
+    case 0:
+        m->ratio = (float)c->pc.ratio;
+        m->rate_hz = c->pc.rate_hz;
+        m->min_ramp_ticks = c->pc.min_ramp_ticks;
+        m->hb_timeout_ms = c->hb_timeout_ms;
+        m->telemetry_every = c->telemetry_every;
+        return; /* the codec packs only the signal of this Item */
+    case 1: *per[0][j] = (float)c->pc.vmax_deg_s[j]; return;
+    case 2: *per[1][j] = (float)c->pc.amax_deg_s2[j]; return;
+    case 3: *per[2][j] = (float)c->pc.jmax_deg_s3[j]; return;
+    case 4: *per[3][j] = c->qmin[j]; return;
+    case 5: *per[4][j] = c->qmax[j]; return;
+    default: /* HELD_Q1_Q2, HELD_Q3_Q4 */
+        m->valid = a->held_valid;
+        if (a->held_valid) {
+            m->held_q1 = held_raw(a, 0);
+            m->held_q2 = held_raw(a, 1);
+            m->held_q3 = held_raw(a, 2);
+            m->held_q4 = held_raw(a, 3);
+        }
+        return;
+    }
+}
+
+/* The next REPORT frame due, one per flush (C17): 27 frames at once would
+ * fill a TX queue of a few mailboxes (bxCAN has 3) and make the next
+ * tick's setpoints late; one per tick keeps the flush's work bounded too. */
+static void send_report(pb_app_t *a)
+{
+    if (a->report_next == 0u) {
+        return;
+    }
+    struct parablend_can_report_t m;
+    uint8_t d[8];
+    fill_report(a, REPORT_ITEMS[a->report_next - 1u], &m);
+    (void)parablend_can_report_pack(d, &m, sizeof d);
+    if (pb_appi_send(a, PARABLEND_CAN_REPORT_FRAME_ID, d, 8u) == 0) {
+        a->report_next = a->report_next < N_REPORT ? (uint8_t)(a->report_next + 1u) : 0u;
+    } /* else due again at the next flush */
+}
+
+void pb_appi_report_request(pb_app_t *a)
+{
+    a->status_due = a->progress_due = a->timing_due = 1u;
+    a->report_next = 1u;
+}
+
 /* Queues what is left of the last tick's setpoint frames (J1 first). */
 void pb_appi_flush_setpoints(pb_app_t *a)
 {
@@ -128,6 +211,7 @@ void pb_appi_tx_flush(pb_app_t *a)
     if (a->progress_due) {
         send_progress(a);
     }
+    send_report(a);
 }
 
 #else

@@ -66,13 +66,13 @@ def test_identifier_map():
     msgs = sorted(db().messages, key=lambda m: m.frame_id)
     assert [m.name for m in msgs] == [
         "CONTROL", "SYNC", "SETPOINT_J1", "SETPOINT_J2", "SETPOINT_J3", "SETPOINT_J4",
-        "REJECT", "STATUS", "PROGRESS", "HEARTBEAT", "WAYPOINT", "CONFIG", "TIMING"]
+        "REJECT", "STATUS", "PROGRESS", "HEARTBEAT", "WAYPOINT", "CONFIG", "TIMING", "REPORT"]
     for off, m in enumerate(msgs):
         assert m.frame_id == proto.DBC_BASE + off
         assert not m.is_extended_frame and not m.is_fd
         assert m.length <= 8
         assert m.comment
-        assert m.senders == (["DEVICE"] if m.name.startswith(("SETPOINT", "REJECT", "STATUS", "PROGRESS", "TIMING"))
+        assert m.senders == (["DEVICE"] if m.name.startswith(("SETPOINT", "REJECT", "STATUS", "PROGRESS", "TIMING", "REPORT"))
                              else ["HOST"])
         for s in m.signals:
             assert s.byte_order == "little_endian"
@@ -92,7 +92,8 @@ def test_base_range():
     assert proto.frame_id("CONFIG", 0x240) == 0x24B
     assert proto.message_for_id(0x243, 0x240).name == "SETPOINT_J2"
     assert proto.message_for_id(0x24C, 0x240).name == "TIMING"
-    assert proto.message_for_id(0x24D, 0x240) is None  # reserved offset
+    assert proto.message_for_id(0x24D, 0x240).name == "REPORT"
+    assert proto.message_for_id(0x24E, 0x240) is None  # reserved offset
     assert proto.message_for_id(0x250, 0x240) is None  # another block
     with pytest.raises(ValueError):
         proto.frame_id("CONTROL", 0x080)

@@ -13,7 +13,7 @@ int pb_host_config_item(uint8_t d[8], uint8_t item, float f, uint32_t u, uint16_
     m.commit_version = (uint8_t)u;
     m.session = session;
     m.ratio = f;
-    m.rate_hz = m.min_ramp_ticks = m.hb_timeout_ms = u;
+    m.rate_hz = m.min_ramp_ticks = m.hb_timeout_ms = m.telemetry_every = u;
     m.vmax1 = m.vmax2 = m.vmax3 = m.vmax4 = f;
     m.amax1 = m.amax2 = m.amax3 = m.amax4 = f;
     m.jmax1 = m.jmax2 = m.jmax3 = m.jmax4 = f;

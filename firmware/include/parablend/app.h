@@ -90,8 +90,8 @@
 ///       device goes STOPPING with FaultCode HEARTBEAT_TIMEOUT reported at
 ///       once, runs to rest on the last waypoint accepted, and then goes
 ///       FAULTED (after the setpoints of that last tick).
-///  (C10) Frames with a device -> host offset (0x2..0x8, 0xC) are ignored
-///       (no REJECT), as are frames outside the block; 0xD..0xF are reserved
+///  (C10) Frames with a device -> host offset (0x2..0x8, 0xC, 0xD) are ignored
+///       (no REJECT), as are frames outside the block; 0xE..0xF are reserved
 ///       (UNKNOWN_ID). A receive overflow reported by the port
 ///       (-PB_PORT_EOVERFLOW) counts in RxOverflows.
 ///  (C11) TIMING. pb_app_timing() accumulates only while RUNNING/STOPPING in
@@ -142,6 +142,22 @@
 ///       RUNNING, STOPPING, FINISHED with EndOfStream = 1) has no effect and
 ///       no REJECT, only a STATUS: a host resends it until STATUS.EndOfStream
 ///       shows it arrived, and a resend that crossed that STATUS is harmless.
+///  (C17) REPORT (CONTROL Command 6): accepted in every state and not bound
+///       to a Session (it changes nothing: `parablend status` reads a device
+///       it does not drive), version checked. It makes a STATUS, a PROGRESS,
+///       a TIMING (the last stream's numbers) and the REPORT frames due:
+///       HELD_Q1_Q2, HELD_Q3_Q4 (held_q, the last setpoint computed, which
+///       START_MISMATCH compares with; Valid = held_valid), then the active
+///       value of every CONFIG item (Valid = cfg_valid), 27 frames, one per
+///       flush (poll or clock tick; report_next is the next one), so that
+///       they never crowd out the setpoints of a tick: 27 ms at 1 kHz. A
+///       REPORT while one is under way starts it again.
+///  (C18) TelemetryEvery N (CONFIG item 5, default 1): every tick is computed
+///       as before (the motion, PROGRESS.Tick, ReachedSeq, Starved and
+///       SatTicks do not change), but the four SETPOINT frames are queued
+///       only for a tick that is a multiple of N, and for the tick that ends
+///       the motion at rest (FINISHED or the fault at rest), so the last
+///       position is always on the bus. LateTicks counts only ticks that send.
 #ifndef PARABLEND_APP_H
 #define PARABLEND_APP_H
 
@@ -155,12 +171,13 @@
 #if PB_JOINTS == PB_PROTO_JOINTS
 
 /// Items that must all be set once before the first COMMIT.
-#define PB_APP_N_ITEMS 24
+#define PB_APP_N_ITEMS 25
 
 typedef struct {
     pb_config_t pc;                   ///< planner part
     float qmin[PB_PROTO_JOINTS], qmax[PB_PROTO_JOINTS];
     uint32_t hb_timeout_ms;
+    uint32_t telemetry_every;         ///< SETPOINT frames every N ticks (C18)
 } pb_app_cfg_t;
 
 /// The device. The caller owns it (static storage: it holds the planner),
@@ -201,6 +218,7 @@ typedef struct pb_app {
     uint32_t tm_wakeups;              ///< wake-ups counted
     uint8_t timing_due;
     uint8_t bus_error;                ///< a send failed with EIO; app_state.c faults (C3)
+    uint8_t report_next;              ///< REPORT frames due from this index + 1; 0: none (C17)
 } pb_app_t;
 
 /// Boots the device (IDLE, no configuration; defaults staged). Returns

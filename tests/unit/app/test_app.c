@@ -115,6 +115,27 @@ static void ref_config(pb_config_t *c)
     c->min_ramp_ticks = 4u;
 }
 
+/* The planner driven directly with the test's configuration from the
+ * origin through wp[0..n) (Seq 1..n, decoded as the device decodes them),
+ * stream ended: what the device must send. */
+static void ref_stream(pb_planner_t *ref, double (*wp)[4], int n)
+{
+    pb_config_t cfg;
+    const pb_real_t q0[4] = {0, 0, 0, 0};
+    ref_config(&cfg);
+    assert_int_equal(pb_init(ref, &cfg, q0), PB_OK);
+    for (int k = 0; k < n; k++) {
+        pb_proto_waypoint_t w = {(uint16_t)(k + 1), {0, 0, 0, 0}, 0};
+        pb_waypoint_t pw;
+        for (int j = 0; j < 4; j++) {
+            w.q_raw[j] = (int32_t)lround(wp[k][j] * 1e4);
+        }
+        pb_proto_to_waypoint(&w, &pw);
+        assert_int_equal(pb_push(ref, &pw), PB_OK);
+    }
+    assert_int_equal(pb_end_stream(ref), PB_OK);
+}
+
 static void waypoint_raw(uint16_t seq, const int32_t q[4], uint16_t speed)
 {
     uint8_t d[8];
@@ -243,21 +264,8 @@ static void test_paper_lockstep(void **state)
     assert_int_equal(rejects_since(0, &(struct parablend_can_reject_t){0}), 0);
 
     /* The same configuration and waypoints (decoded as the device did) straight into the planner. */
-    pb_config_t cfg;
     pb_planner_t ref;
-    pb_real_t q0[4] = {0, 0, 0, 0};
-    ref_config(&cfg);
-    assert_int_equal(pb_init(&ref, &cfg, q0), PB_OK);
-    for (int k = 1; k < n; k++) {
-        pb_proto_waypoint_t w = {(uint16_t)k, {0, 0, 0, 0}, 0};
-        pb_waypoint_t pw;
-        for (int j = 0; j < 4; j++) {
-            w.q_raw[j] = (int32_t)lround(wp[k][j] * 1e4);
-        }
-        pb_proto_to_waypoint(&w, &pw);
-        assert_int_equal(pb_push(&ref, &pw), PB_OK);
-    }
-    assert_int_equal(pb_end_stream(&ref), PB_OK);
+    ref_stream(&ref, wp + 1, n - 1);
 
     long ticks = 0;
     int rc = PB_RUNNING;
@@ -397,19 +405,20 @@ static void test_unknown_id(void **state)
     (void)state;
     to_running_lockstep();
     const uint8_t d[8] = {0};
-    host_send(BASE + 0xDu, d, 8);
+    host_send(BASE + 0xEu, d, 8);
     const struct parablend_can_reject_t rj = expect_reject(PARABLEND_CAN_REJECT_REASON_UNKNOWN_ID_CHOICE);
-    assert_int_equal(rj.rejected_id, BASE + 0xDu);
-    assert_int_equal(rj.info, 0xD);
+    assert_int_equal(rj.rejected_id, BASE + 0xEu);
+    assert_int_equal(rj.info, 0xE);
     host_send(BASE + 0xFu, d, 8);
     assert_int_equal(expect_reject(PARABLEND_CAN_REJECT_REASON_UNKNOWN_ID_CHOICE).info, 0xF);
-    /* Another block and device -> host offsets (TIMING, 0xC, too): ignored, no REJECT. */
+    /* Another block and device -> host offsets (TIMING 0xC and REPORT 0xD too): ignored, no REJECT. */
     const unsigned mark = fk.tx_n;
     host_send(BASE + 0x1Du, d, 8);
     host_send(ID(STATUS), d, 8);
     host_send(ID(TIMING), d, 8);
     host_send(ID(TIMING), d, 3);
-    assert_int_equal(poll(), 4);
+    host_send(ID(REPORT), d, 8);
+    assert_int_equal(poll(), 5);
     struct parablend_can_reject_t x;
     assert_int_equal(rejects_since(mark, &x), 0);
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
@@ -562,7 +571,7 @@ static void test_bad_value(void **state)
     (void)expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
     cfg_item(PARABLEND_CAN_CONFIG_ITEM_RATE_HZ_CHOICE, 0, 10);
     (void)expect_reject(PARABLEND_CAN_REJECT_REASON_VALUE_RANGE_CHOICE);
-    cfg_item(5, 0, 0); /* a gap in the item table */
+    cfg_item(6, 0, 0); /* a gap in the item table */
     (void)expect_reject(PARABLEND_CAN_REJECT_REASON_UNKNOWN_VALUE_CHOICE);
     /* Qmin >= Qmax only shows at COMMIT, which leaves the active config alone. */
     cfg_item(PARABLEND_CAN_CONFIG_ITEM_QMIN3_CHOICE, 190.0f, 0);
@@ -607,6 +616,10 @@ static void test_config_ranges_are_the_dbcs(void **state)
     assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_MIN_RAMP_TICKS_CHOICE, 0, 1001));
     assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 60000));
     assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 60001));
+    assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 0)); /* C18 */
+    assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1));
+    assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1000));
+    assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1001));
     for (uint8_t j = 0; j < 4; j++) {
         const uint8_t vm = (uint8_t)(16 + j), am = (uint8_t)(32 + j), jm = (uint8_t)(48 + j);
         const uint8_t qn = (uint8_t)(64 + j), qx = (uint8_t)(80 + j);
@@ -1437,6 +1450,161 @@ static void look(host_view_t *h)
  * refused since issue 15), a
  * zig-zag of joint 1 that turns every 1,000 waypoints; the host sends on
  * credits only and SYNCs when the ring is full. */
+/* The REPORT frames sent from TX log index `from` on, by Item (the last of
+ * each); returns how many there were. */
+static unsigned reports_since(unsigned from, struct parablend_can_report_t by_item[256])
+{
+    unsigned n = 0;
+    for (unsigned i = from; i < fk.tx_n; i++) {
+        if (fk.tx[i].id == ID(REPORT)) {
+            struct parablend_can_report_t m;
+            assert_int_equal(fk.tx[i].len, 8);
+            assert_int_equal(parablend_can_report_unpack(&m, fk.tx[i].d, 8), 0);
+            by_item[m.item] = m;
+            n++;
+        }
+    }
+    return n;
+}
+
+/* CONTROL REPORT, then the clock ticks its 27 frames need (one per flush). */
+static void report_request(void)
+{
+    control(PARABLEND_CAN_CONTROL_COMMAND_REPORT_CHOICE, PB_PROTO_VERSION, 0);
+    poll();
+    for (int k = 0; k < 30; k++) {
+        pb_app_tick(&app);
+    }
+}
+
+#define HELD12 PARABLEND_CAN_REPORT_ITEM_HELD_Q1_Q2_CHOICE
+#define HELD34 PARABLEND_CAN_REPORT_ITEM_HELD_Q3_Q4_CHOICE
+
+/* Issue 15: the held position and the configuration can be read (app.h
+ * C17), by any host in any state, and the held position sent back as Seq 0
+ * opens the next stream; a TX queue that is full delays the REPORT frames,
+ * it does not lose them. */
+static void test_report_held_and_config(void **state)
+{
+    (void)state;
+    static struct parablend_can_report_t r[256];
+    const uint16_t mine = host_session;
+    host_session = 0x0BADu; /* a session the device is not bound to */
+    unsigned mark = fk.tx_n;
+    report_request();
+    host_session = mine;
+    assert_int_equal(reports_since(mark, r), 27);
+    assert_int_equal(rejects_since(mark, &(struct parablend_can_reject_t){0}), 0);
+    assert_int_equal(sent_since(mark, ID(STATUS)), 1);
+    assert_int_equal(sent_since(mark, ID(PROGRESS)), 1);
+    assert_int_equal(sent_since(mark, ID(TIMING)), 1);
+    assert_int_equal(r[HELD12].valid, 0); /* nothing sent since boot: any start point */
+    assert_int_equal(r[PARABLEND_CAN_CONFIG_ITEM_RATIO_CHOICE].valid, 0);
+    assert_true(r[PARABLEND_CAN_CONFIG_ITEM_RATIO_CHOICE].ratio == 0.8f); /* the defaults */
+    assert_int_equal(r[PARABLEND_CAN_CONFIG_ITEM_RATE_HZ_CHOICE].rate_hz, 1000);
+    assert_int_equal(r[PARABLEND_CAN_CONFIG_ITEM_MIN_RAMP_TICKS_CHOICE].min_ramp_ticks, 4);
+    assert_int_equal(r[PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE].telemetry_every, 1);
+    assert_true(r[PARABLEND_CAN_CONFIG_ITEM_QMIN1_CHOICE].qmin1 == -209.7152f);
+
+    to_running_lockstep();
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    for (int k = 0; k < 20000 && app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE; k++) {
+        sync_frame();
+        poll();
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    fk.busy_mask = 0x80u; /* every frame refused: nothing goes, all stays due */
+    mark = fk.tx_n;
+    report_request();
+    assert_int_equal(reports_since(mark, r), 0);
+    fk.busy_mask = 0u;
+    for (int k = 0; k < 26; k++) {
+        pb_app_tick(&app);
+    }
+    assert_int_equal(reports_since(mark, r), 26);
+    pb_app_tick(&app);
+    assert_int_equal(reports_since(mark, r), 27);
+    pb_app_tick(&app);
+    assert_int_equal(reports_since(mark, r), 27); /* and no more */
+    assert_int_equal(r[HELD12].valid, 1);
+    assert_int_equal(r[HELD12].held_q1, 100000); /* at rest on (10, 0, 0, 0) */
+    assert_int_equal(r[HELD12].held_q2, 0);
+    assert_int_equal(r[HELD34].held_q3, 0);
+    assert_int_equal(r[HELD34].held_q4, 0);
+    assert_int_equal(r[PARABLEND_CAN_CONFIG_ITEM_VMAX2_CHOICE].valid, 1);
+    assert_true(r[PARABLEND_CAN_CONFIG_ITEM_VMAX2_CHOICE].vmax2 == VMAX);
+    assert_true(r[PARABLEND_CAN_CONFIG_ITEM_AMAX4_CHOICE].amax4 == AMAX);
+    assert_true(r[PARABLEND_CAN_CONFIG_ITEM_QMAX3_CHOICE].qmax3 == 180.0f);
+    /* What a restarted host does: the held position back as Seq 0. */
+    const int32_t held[4] = {r[HELD12].held_q1, r[HELD12].held_q2, r[HELD34].held_q3, r[HELD34].held_q4};
+    const int32_t away[4] = {held[0] + 2, held[1], held[2], held[3]};
+    mark = fk.tx_n;
+    waypoint_raw(0, away, 0);
+    poll();
+    struct parablend_can_reject_t rj;
+    assert_int_equal(rejects_since(mark, &rj), 1);
+    assert_int_equal(rj.reason, PARABLEND_CAN_REJECT_REASON_START_MISMATCH_CHOICE);
+    waypoint_raw(0, held, 0);
+    poll();
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_READY_CHOICE);
+}
+
+/* Issue 15, C18: TelemetryEvery 7 sends the SETPOINTs of every 7th tick
+ * and of the last, byte for byte those of the planner driven directly at
+ * those ticks; every tick is still computed (one PROGRESS per SYNC, Tick
+ * counting them all). */
+static void test_telemetry_every(void **state)
+{
+    (void)state;
+    cfg_item(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 7);
+    to_ready();
+    assert_int_equal(app.active.telemetry_every, 7);
+    waypoint_deg(1, 5, -3, 0, 1);
+    waypoint_deg(2, 10, 0, 2, 1);
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
+            PARABLEND_CAN_CONTROL_START_MODE_LOCKSTEP_CHOICE);
+    poll();
+    const unsigned mark = fk.tx_n;
+    unsigned ticks = 0;
+    while (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE && ticks < 20000u) {
+        sync_frame();
+        poll();
+        ticks++;
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    assert_int_equal(app.sp_tick, ticks);
+    assert_int_equal(sent_since(mark, ID(PROGRESS)), ticks);
+    assert_true(ticks % 7u != 0u); /* so the last tick is one sent only because it ends the motion */
+
+    pb_planner_t ref;
+    double wp[2][4] = {{5, -3, 0, 1}, {10, 0, 2, 1}};
+    ref_stream(&ref, wp, 2);
+    unsigned i = mark, sent_ticks = 0;
+    for (uint32_t t = 1; t <= ticks; t++) {
+        pb_setpoint_t sp;
+        uint8_t want[4][8];
+        assert_true(pb_tick(&ref, &sp) >= 0);
+        if (t % 7u != 0u && t != ticks) {
+            continue;
+        }
+        (void)pb_proto_pack_setpoint(&sp, want);
+        for (int j = 0; j < 4; j++) {
+            while (i < fk.tx_n && fk.tx[i].id != ID(SETPOINT_J1) + (uint32_t)j) {
+                assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
+                i++;
+            }
+            assert_true(i < fk.tx_n);
+            assert_memory_equal(fk.tx[i].d, want[j], 8);
+            i++;
+        }
+        sent_ticks++;
+    }
+    assert_int_equal(sent_since(mark, ID(SETPOINT_J1)), sent_ticks);
+    assert_int_equal(sent_ticks, ticks / 7u + 1u);
+    assert_int_equal(last_status().late_ticks, 0);
+}
+
 static void test_seq_wraps_in_a_100000_waypoint_stream(void **state)
 {
     (void)state;
@@ -1528,6 +1696,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_end_stream_resent, setup, teardown),
         cmocka_unit_test_setup_teardown(test_foreign_part_keeps_the_partial, setup, teardown),
         cmocka_unit_test_setup_teardown(test_seq_wraps_in_a_100000_waypoint_stream, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_held_and_config, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_telemetry_every, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

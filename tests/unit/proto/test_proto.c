@@ -347,6 +347,10 @@ static void check_config(row_t *r)
         m.hb_timeout_ms = (uint32_t)k->v;
         k->used = 1;
     }
+    if ((k = find(r, "TelemetryEvery")) != NULL) {
+        m.telemetry_every = (uint32_t)k->v;
+        k->used = 1;
+    }
     CFG4("Vmax", vmax);
     CFG4("Amax", amax);
     CFG4("Jmax", jmax);
@@ -366,6 +370,9 @@ static void check_config(row_t *r)
     if ((k = find(r, "HbTimeoutMs")) != NULL) {
         assert_int_equal(u.hb_timeout_ms, (uint32_t)k->v);
     }
+    if ((k = find(r, "TelemetryEvery")) != NULL) {
+        assert_int_equal(u.telemetry_every, (uint32_t)k->v);
+    }
     CFG4_DEC("Vmax", vmax);
     CFG4_DEC("Amax", amax);
     CFG4_DEC("Jmax", jmax);
@@ -384,6 +391,36 @@ static void check_timing(row_t *r)
     assert_int_equal(u.missed_ticks, (uint32_t)need(r, "MissedTicks"));
     DEC(timing, worst_latency_us, "WorstLatencyUs", 0.0);
     DEC(timing, mean_latency_us, "MeanLatencyUs", 0.0);
+}
+
+/* REPORT: the held items (the WAYPOINT position encoding) and, of the
+ * configuration items (CONFIG's layout, checked there), RateHz and Vmax1. */
+static void check_report(row_t *r)
+{
+    MSG_VARS(report);
+    ENC(report, item, "Item");
+    ENC(report, valid, "Valid");
+    ENC(report, held_q1, "HeldQ1");
+    ENC(report, held_q2, "HeldQ2");
+    ENC(report, held_q3, "HeldQ3");
+    ENC(report, held_q4, "HeldQ4");
+    ENC(report, vmax1, "Vmax1");
+    kv_t *k = find(r, "RateHz");
+    if (k != NULL) {
+        m.rate_hz = (uint32_t)k->v; /* a 32-bit integer: raw (see check_progress) */
+        k->used = 1;
+    }
+    PACK_UNPACK(report);
+    DEC(report, item, "Item", 0.0);
+    DEC(report, valid, "Valid", 0.0);
+    DEC(report, held_q1, "HeldQ1", 1e-4);
+    DEC(report, held_q2, "HeldQ2", 1e-4);
+    DEC(report, held_q3, "HeldQ3", 1e-4);
+    DEC(report, held_q4, "HeldQ4", 1e-4);
+    DEC(report, vmax1, "Vmax1", F32);
+    if (k != NULL) {
+        assert_int_equal(u.rate_hz, (uint32_t)k->v);
+    }
 }
 
 typedef struct {
@@ -408,6 +445,7 @@ static msg_t g_msgs[] = {
     {"WAYPOINT", PARABLEND_CAN_WAYPOINT_FRAME_ID, PARABLEND_CAN_WAYPOINT_LENGTH, check_waypoint, 0},
     {"CONFIG", PARABLEND_CAN_CONFIG_FRAME_ID, PARABLEND_CAN_CONFIG_LENGTH, check_config, 0},
     {"TIMING", PARABLEND_CAN_TIMING_FRAME_ID, PARABLEND_CAN_TIMING_LENGTH, check_timing, 0},
+    {"REPORT", PARABLEND_CAN_REPORT_FRAME_ID, PARABLEND_CAN_REPORT_LENGTH, check_report, 0},
 };
 #define N_MSGS ((int)(sizeof g_msgs / sizeof g_msgs[0]))
 
