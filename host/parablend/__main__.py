@@ -17,6 +17,7 @@ COMMANDS = {
     "run": ("parablend.can.can_cli:main_run", "configure, stream and record a run over CAN"),
     "stream": ("parablend.can.can_cli:main_stream", "stream waypoints to the device over CAN"),
     "record": ("parablend.can.can_cli:main_record", "record the device's setpoints over CAN"),
+    "status": ("parablend.can.status_cli", "one screen of a device's state, held position, configuration"),
 }
 
 

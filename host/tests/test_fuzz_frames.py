@@ -57,5 +57,6 @@ def test_no_frame_makes_the_receive_path_raise(frames):
         rec.arrays()
         str(rec.error)
     finally:
+        link.close()   # its receive thread, before the bus goes
         tx.shutdown()
         rx.shutdown()

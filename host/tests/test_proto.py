@@ -249,7 +249,7 @@ def test_config_frames():
     frames = proto.config_frames(vmax=[10, 20, 30, 40], amax=20, jmax=0, qmin=-170, qmax=170.5,
                                  ratio=0.8, rate_hz=1000, min_ramp_ticks=4, hb_timeout_ms=200, base=0x300,
                                  session=0xBEEF)
-    assert len(frames) == 4 + 5 * 4 + 1
+    assert len(frames) == 5 + 5 * 4 + 1
     decoded = [proto.decode(i, d, base=0x300)[1] for i, d in frames]
     assert all(i == 0x30B for i, _ in frames)
     assert decoded[-1] == {"Item": 0, "CommitVersion": proto.PROTO_VERSION, "Session": 0xBEEF}
@@ -257,6 +257,7 @@ def test_config_frames():
     flat = {k: v for d in decoded for k, v in d.items() if k != "Item"}
     assert flat["Vmax4"] == 40.0 and flat["Amax2"] == 20.0 and flat["Qmax3"] == 170.5
     assert flat["RateHz"] == 1000 and flat["HbTimeoutMs"] == 200
+    assert flat["TelemetryEvery"] == 1   # always sent: the device keeps another host's N
     assert flat["Ratio"] == pytest.approx(0.8, rel=1e-7)
     with pytest.raises(Exception):
         proto.config_frames(vmax=500, amax=20)  # beyond the setpoint velocity range

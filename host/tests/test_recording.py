@@ -182,6 +182,7 @@ def test_the_link_feeds_the_recorder_through_its_methods():
             tx.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
             assert link.poll(1.0) == can_id - proto.DBC_BASE
     finally:
+        link.close()   # its receive thread, before the bus goes
         tx.shutdown()
         rx.shutdown()
     assert sink.calls == [("opened",), ("setpoint", 2), ("progress", 7)]

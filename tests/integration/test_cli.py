@@ -45,8 +45,9 @@ def test_waypoint_outside_the_limits_is_refused_before_anything_is_sent(channel,
 
 
 def test_rejected_waypoint(fw, channel, tmp_path):
-    """A second stream that starts where the joints are not: the device
-    refuses its start point (START_MISMATCH) and the tool says so."""
+    """A second stream that starts where the joints are not: the tool asks
+    the device where it holds them (REPORT) and says so, naming both, before
+    it sends the start point the device would refuse (START_MISMATCH)."""
     fw("--lockstep")
     ok = host("run", VECTORS / "tiny.csv", "-o", tmp_path / "a.csv", "--lockstep",
               "-i", "socketcan", "-c", channel, "--no-progress")
@@ -54,8 +55,7 @@ def test_rejected_waypoint(fw, channel, tmp_path):
     p = host("run", VECTORS / "tiny.csv", "-o", tmp_path / "b.csv", "--lockstep",
              "-i", "socketcan", "-c", channel, "--no-progress")
     assert p.returncode == 1
-    last = p.stderr.strip().splitlines()[-1]
-    assert "device rejected waypoint Seq 0: START_MISMATCH (joint 1" in last, p.stderr
+    assert "the device holds the joints at (0.0010, 0.0000, 0.0000, 0.0000) but" in one_line(p), p.stderr
 
 
 def test_candump_capture_decodes_with_cantools(fw, channel, tmp_path):

@@ -77,8 +77,8 @@ def test_bad_length(dev):
 
 
 def test_unknown_id(dev):
-    dev.send_raw(BASE + 0xD, bytes(8))
-    expect(dev, "UNKNOWN_ID", info=0xD, rejected=BASE + 0xD)
+    dev.send_raw(BASE + 0xE, bytes(8))      # 0xD is REPORT (device -> host) since issue 15
+    expect(dev, "UNKNOWN_ID", info=0xE, rejected=BASE + 0xE)
 
 
 def test_unknown_value(dev):

@@ -41,9 +41,9 @@ import can.cli
 from . import proto
 from ..exits import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, EXIT_SILENT
 from ..io.waypoint_csv import InputError, read_waypoint_lists
-from .link import FAULT_NAMES, STATE_CODES as S, Link, LinkError, open_bus
+from .link import FAULT_NAMES, STATE_CODES as S, Link, LinkError, base_arg, open_bus
 from .recording import Recorder
-from .session import Interrupted, Session
+from .session import Interrupted, Session, format_q_deg
 
 
 def _list(text):
@@ -59,16 +59,6 @@ def _list(text):
     if len(vals) not in (1, proto.JOINTS):
         raise argparse.ArgumentTypeError(f"give 1 or {proto.JOINTS} values: '{text}'")
     return vals if len(vals) > 1 else vals[0]
-
-
-def _base(text):
-    try:
-        b = int(text, 0)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
-    if not proto.base_ok(b):
-        raise argparse.ArgumentTypeError(proto.base_rule_text(b))
-    return b
 
 
 def _parser(cmd):
@@ -93,6 +83,9 @@ def _parser(cmd):
                        help="the device ticks on this tool's SYNC frames (deterministic)")
         p.add_argument("--reset", action="store_true",
                        help="send FAULT_RESET first if the device is FAULTED")
+        p.add_argument("--from-held", action="store_true",
+                       help="if the device holds the arm elsewhere than the first waypoint, "
+                            "start there and move to it (default: an error naming both)")
     else:
         p.add_argument("--rate", type=int, default=None,
                        help="servo rate, Hz (default: the RateHz seen in the CONFIG frames)")
@@ -100,7 +93,7 @@ def _parser(cmd):
                        help="seconds to wait for a stream to start (30)")
     if cmd in ("run", "record"):
         p.add_argument("-o", "--output", required=True, metavar="RECORDING.csv")
-    p.add_argument("--base", type=_base, default=proto.DBC_BASE,
+    p.add_argument("--base", type=base_arg, default=proto.DBC_BASE,
                    help=f"the controller's base identifier (0x{proto.DBC_BASE:03X})")
     p.add_argument("--log", metavar="FILE.log", help="also keep the raw frames (candump format)")
     p.add_argument("--timeout", type=float, default=2.0,
@@ -228,7 +221,10 @@ def _linked(args, rec):
         link = Link(bus, args.base, logger=writer.on_message_received if writer else None)
         link.host_sink = rec.observe_host
         link.setpoint_sink = rec
-        yield link
+        try:
+            yield link
+        finally:
+            link.close()
     finally:
         if writer is not None:
             writer.stop()
@@ -264,6 +260,11 @@ def run_stream(args, cmd):
         old_handler = signal.signal(signal.SIGINT, s.on_sigint)
         try:
             s.connect(args.timeout, reset=args.reset)
+            held = s.start_from_held(args.from_held, args.timeout, args.waypoints)
+            if held is not None:
+                print(f"parablend {cmd}: the device holds the joints at ({format_q_deg(held)}): "
+                      "the stream starts there (verify against the waypoints with that row first)",
+                      file=sys.stderr)
             s.configure(cfg, args.timeout)
             s.open_and_preload(args.timeout)
             s.run(args.timeout)

@@ -11,7 +11,16 @@ frames a second, and inside User-Mode Linux every system call is expensive.
 So ``poll()`` classifies a frame by its identifier offset only and hands the
 raw setpoint frames to the recorder undecoded (the recorder decodes them all
 through cantools at the end); only the rare frames (STATUS, PROGRESS, TIMING,
-REJECT) are decoded as they come.
+REJECT, REPORT) are decoded as they come. Frames come in through python-can
+on every interface: a ``can.Notifier`` thread reads the bus into a queue
+that ``poll()`` empties; only a SocketCAN bus is read on its own socket
+instead (``_recv``: the fast path, measured in docs/protocol.md).
+
+The heartbeat (``start_heartbeat``) is python-can's periodic send, a thread
+of its own, so a receive loop that is slow or busy does not starve it; a
+host that is frozen (SIGSTOP) or dead stops it with the process, and the
+device's heartbeat timeout sees that (why not the kernel's broadcast manager:
+it would go on beating for a frozen host).
 
 A bus this host does not own (issue 14): every frame, whoever sent it and
 whatever it holds, is handled without an exception other than LinkError
@@ -24,10 +33,13 @@ REJECT is this host's only if it could answer a frame this host sent
 (``_is_ours``); the others are counted in ``foreign_rejects``.
 """
 import errno
+import queue
 import select
 import socket
 import struct
+import threading
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import can
@@ -41,6 +53,8 @@ OFF_CONTROL, OFF_SYNC = _O["CONTROL"], _O["SYNC"]
 OFF_SP_FIRST, OFF_SP_LAST = _O[proto.SETPOINTS[0]], _O[proto.SETPOINTS[-1]]
 OFF_REJECT, OFF_STATUS, OFF_PROGRESS = _O["REJECT"], _O["STATUS"], _O["PROGRESS"]
 OFF_HEARTBEAT, OFF_WAYPOINT, OFF_CONFIG, OFF_TIMING = _O["HEARTBEAT"], _O["WAYPOINT"], _O["CONFIG"], _O["TIMING"]
+OFF_REPORT = _O["REPORT"]
+_DEVICE_OFFSETS = (OFF_REJECT, OFF_STATUS, OFF_PROGRESS, OFF_TIMING, OFF_REPORT)
 SETPOINT_BYTES = proto.load().get_message_by_name(proto.SETPOINTS[0]).length
 #: The fields read from every frame sent or seen, without a decode.
 _SENT_SEQ = proto.RawField("WAYPOINT", "Seq")
@@ -82,6 +96,10 @@ REASON_NAMES = _names("REJECT", "Reason")
 REASON_CODES = proto.choice_codes("REJECT", "Reason")
 COMMAND_CODES = proto.choice_codes("CONTROL", "Command")
 STATE_CODES = proto.choice_codes("STATUS", "State")
+REPORT_NAMES = _names("REPORT", "Item")
+#: The REPORT items of one answer (app.h C17): the held position, then the configuration.
+HELD_ITEMS = tuple(proto.choice_codes("REPORT", "Item")[n] for n in ("HELD_Q1_Q2", "HELD_Q3_Q4"))
+N_REPORT_ITEMS = len(REPORT_NAMES)
 _STREAM_STATES = tuple(STATE_CODES[n] for n in ("READY", "RUNNING", "STOPPING", "FINISHED"))
 
 
@@ -140,6 +158,18 @@ class DeviceStatus:
     reached_count: int = 0      # waypoints reached in this stream, Seq wrap unwrapped
     reached_prev: int = -1      # ReachedSeq behind reached_count; -1 before a stream opens
     progress_since_status: bool = False  # a PROGRESS came after the last STATUS
+    report: dict = field(default_factory=dict)  # REPORT Item code -> its signals (the last of each)
+
+    @property
+    def held(self):
+        """Where the device holds the joints ([q1..q4] deg), None if it has
+        not said (no REPORT yet) and False if it knows no position."""
+        if not all(i in self.report for i in HELD_ITEMS):
+            return None
+        if not all(int(self.report[i]["Valid"]) for i in HELD_ITEMS):
+            return False
+        sig = {**self.report[HELD_ITEMS[0]], **self.report[HELD_ITEMS[1]]}
+        return [float(sig[f"HeldQ{j}"]) for j in range(1, proto.JOINTS + 1)]
 
     @property
     def state_name(self):
@@ -184,6 +214,8 @@ class Link:
         self.link_down_waits = 0    # sends retried while the interface was down
         self._channel = getattr(bus, "channel", None) or getattr(bus, "channel_info", None)
         self._sock = None
+        self._log_lock = threading.Lock()   # the heartbeat thread logs too
+        self._hb_task = None
         try:
             from can.interfaces.socketcan import SocketcanBus
             if isinstance(bus, SocketcanBus):
@@ -195,6 +227,21 @@ class Link:
             bus.set_filters([{"can_id": base, "can_mask": 0x7FF & ~(proto.ID_SPAN - 1), "extended": False}])
         except (NotImplementedError, can.CanError):
             pass  # filtering in software below
+        self._rx = self._notifier = None
+        if self._sock is None:
+            self._rx = _RxQueue()
+            self._notifier = self._rx.notifier = can.Notifier(bus, [self._rx], timeout=0.05)
+
+    def close(self):
+        """Stops the heartbeat and the receive thread (before bus.shutdown())."""
+        self.stop_heartbeat()
+        if self._notifier is not None:
+            self._notifier.stop()
+            self._notifier = None
+
+    def _log(self, msg):
+        with self._log_lock:
+            self.logger(msg)
 
     # ---- sending -----------------------------------------------------------
 
@@ -241,7 +288,7 @@ class Link:
         if self.logger is not None:
             msg.timestamp = time.time()
             msg.is_rx = False
-            self.logger(msg)
+            self._log(msg)
 
     def send(self, name, signals):
         self.send_raw(*proto.encode(name, signals, self.base))
@@ -252,6 +299,36 @@ class Link:
 
     def heartbeat(self, counter):
         self.send("HEARTBEAT", {"Counter": counter % HB_COUNTER_MOD, "ProtoVersion": proto.PROTO_VERSION})
+
+    def start_heartbeat(self, period_s):
+        """HEARTBEAT every ``period_s`` from now on, by python-can's periodic
+        send (a thread, whatever the interface: see the module's comment),
+        the Counter counting up; stop_heartbeat() or close() ends it."""
+        if self._hb_task is not None:
+            return
+        # The task's thread steps Counter before every send, the first too: it starts at 0.
+        can_id, data = proto.encode("HEARTBEAT", {"Counter": HB_COUNTER_MOD - 1,
+                                                  "ProtoVersion": proto.PROTO_VERSION}, self.base)
+        msg = can.Message(arbitration_id=can_id, data=data, is_extended_id=False)
+        counter = _RawCounter("HEARTBEAT", "Counter")
+
+        def next_beat(m):
+            counter.step(m)
+            if self.logger is not None:
+                self._log(can.Message(timestamp=time.time(), arbitration_id=m.arbitration_id,
+                                      data=bytes(m.data), is_extended_id=False,
+                                      channel=self._channel, is_rx=False))
+
+        self._sent_hb = True
+        with warnings.catch_warnings():
+            # SocketCAN says it falls back to a thread for a modifier: wanted.
+            warnings.simplefilter("ignore")
+            self._hb_task = self.bus.send_periodic(msg, period_s, modifier_callback=next_beat)
+
+    def stop_heartbeat(self):
+        if self._hb_task is not None:
+            self._hb_task.stop()
+            self._hb_task = None
 
     def sync(self):
         if self._sync_frame is None or self._sync_frame[0] != self.session:
@@ -270,11 +347,12 @@ class Link:
         python-can SocketcanBus we therefore read its own socket: one
         non-blocking recvmsg per frame, and select only when it is empty (the
         frame and the kernel timestamp are read exactly as python-can does).
-        Any other python-can bus goes through bus.recv().
+        Any other python-can bus is read by the can.Notifier thread, and
+        this takes its frames from the queue.
         """
         sock = self._sock
         if sock is None:
-            msg = self.bus.recv(timeout)
+            msg = self._rx.get(timeout)
             if msg is None:
                 return None
             if msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame:
@@ -314,8 +392,8 @@ class Link:
         if not self.base <= cid < self.base + proto.ID_SPAN:
             return -1
         if self.logger is not None:
-            self.logger(can.Message(timestamp=ts, arbitration_id=cid, data=data,
-                                    is_extended_id=False, channel=self._channel, is_rx=True))
+            self._log(can.Message(timestamp=ts, arbitration_id=cid, data=data,
+                                  is_extended_id=False, channel=self._channel, is_rx=True))
         off = cid - self.base
         if OFF_SP_FIRST <= off <= OFF_SP_LAST:
             if len(data) != SETPOINT_BYTES:
@@ -326,7 +404,7 @@ class Link:
             if self.setpoint_sink is not None:
                 self.setpoint_sink(off, data)
             return off
-        if off in (OFF_REJECT, OFF_STATUS, OFF_PROGRESS, OFF_TIMING):
+        if off in _DEVICE_OFFSETS:
             self.last_rx = time.monotonic()
             self._device_frame(cid, data)
             return off
@@ -401,6 +479,8 @@ class Link:
                 self.setpoint_sink.progress(s.tick)
         elif name == "TIMING":
             s.timing = {k: int(v) for k, v in sig.items()}
+        elif name == "REPORT":
+            s.report[int(sig["Item"])] = sig
         elif name == "REJECT":
             self.reject_frames += 1
             if not self.own_frames_only or self._is_ours(sig):
@@ -444,6 +524,20 @@ class Link:
             else:
                 step(left)
 
+    def request_report(self):
+        """CONTROL REPORT (app.h C17): the device answers with STATUS,
+        PROGRESS, TIMING and the REPORT frames (status.report), one per tick."""
+        self.status.report = {}
+        self.control("REPORT")
+
+    def read_report(self, timeout_s, step=None):
+        """request_report() and wait until every REPORT item is in;
+        LinkError (EXIT_SILENT) after timeout_s."""
+        self.request_report()
+        self.wait_for(lambda: len(self.status.report) == N_REPORT_ITEMS and self.status.seen,
+                      timeout_s, "REPORT from the device", step)
+        return self.status
+
     def check_rejects(self):
         """Raises Rejected for the first REJECT received and not yet raised."""
         if self.rejects:
@@ -454,6 +548,48 @@ class Link:
         s = self.status
         if s.state == STATE_CODES["FAULTED"]:
             raise LinkError(f"device faulted: {FAULT_NAMES.get(s.fault, s.fault)}")
+
+
+class _RxQueue(can.Listener):
+    """What the can.Notifier thread receives, for poll(). No on_error: a
+    receive error ends that thread (a handled one would make it call a
+    broken bus in a loop), and get() raises it as a LinkError."""
+
+    def __init__(self):
+        self._q = queue.SimpleQueue()
+        self.notifier = None
+
+    def on_message_received(self, msg):
+        self._q.put(msg)
+
+    def get(self, timeout):
+        try:
+            return self._q.get(timeout=timeout) if timeout > 0 else self._q.get_nowait()
+        except queue.Empty:
+            exc = getattr(self.notifier, "exception", None)
+            if exc is not None:
+                raise LinkError(f"CAN receive failed: {exc}") from None
+            return None
+
+    def stop(self):
+        pass
+
+
+class _RawCounter:
+    """Steps an unsigned counter signal in a message's data in place (the
+    heartbeat's Counter), mod its width."""
+
+    def __init__(self, message, name):
+        sig = proto.signal(message, name)
+        self.start, self.mod = sig.start, 1 << sig.length
+        self.field = proto.RawField(message, name)
+
+    def step(self, msg):
+        data = bytearray(msg.data)
+        value = int.from_bytes(data, "little")
+        old = self.field(bytes(data))
+        value += ((old + 1) % self.mod - old) << self.start
+        msg.data = bytearray(value.to_bytes(len(data), "little"))
 
 
 def _grow_rcvbuf(sock, size=16 << 20):
@@ -467,6 +603,19 @@ def _grow_rcvbuf(sock, size=16 << 20):
             return
         except OSError:
             continue
+
+
+def base_arg(text):
+    """argparse type of ``--base``: a number (0x.. too) that proto.base_ok() takes."""
+    import argparse
+
+    try:
+        b = int(text, 0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+    if not proto.base_ok(b):
+        raise argparse.ArgumentTypeError(proto.base_rule_text(b))
+    return b
 
 
 def open_bus(namespace):

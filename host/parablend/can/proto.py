@@ -34,7 +34,7 @@ BASE_MIN, BASE_MAX = 0x010, 0x6F0
 BASE_RESERVED = 0x080     # CANopen SYNC: never a base (docs/protocol.md)
 #: Configuration items other than the per-joint limits, in the order
 #: config_frames() sends them.
-CONFIG_GLOBALS = ("Ratio", "RateHz", "MinRampTicks", "HbTimeoutMs")
+CONFIG_GLOBALS = ("Ratio", "RateHz", "MinRampTicks", "HbTimeoutMs", "TelemetryEvery")
 CONFIG_PER_JOINT = ("Vmax", "Amax", "Jmax", "Qmin", "Qmax")
 
 
@@ -216,14 +216,15 @@ def _per_joint(values, name):
 
 
 def config_frames(vmax, amax, jmax=0.0, qmin=-180.0, qmax=180.0, ratio=0.8, rate_hz=1000,
-                  min_ramp_ticks=4, hb_timeout_ms=0, base=DBC_BASE, session=0):
+                  min_ramp_ticks=4, hb_timeout_ms=0, base=DBC_BASE, session=0, telemetry_every=1):
     """The CONFIG frames [(can_id, data)] of a whole configuration, ending with
     COMMIT, which binds the device to ``session`` (the token this host then
     sends in CONTROL and SYNC, app.h C14). Limits are one value for all
-    joints or one per joint."""
+    joints or one per joint. Every item is sent, TelemetryEvery too (1, every
+    tick, unless given): the device keeps what another host set last."""
     frames = []
     glob = {"Ratio": float(ratio), "RateHz": int(rate_hz), "MinRampTicks": int(min_ramp_ticks),
-            "HbTimeoutMs": int(hb_timeout_ms)}
+            "HbTimeoutMs": int(hb_timeout_ms), "TelemetryEvery": int(telemetry_every)}
     items = choice_codes("CONFIG", "Item")
     for name in CONFIG_GLOBALS:
         item = items[_item_name(name)]

@@ -20,8 +20,10 @@ The rules this follows:
    counted. A REJECT ``BUSY`` only means "send it again"; a SYNC refused with
    ``BAD_STATE`` in state FINISHED (a device that ends its answers otherwise)
    is counted, not an error.
-4. **Liveness.** A HEARTBEAT every ``hb_period_s``; a device that sends nothing
-   for ``silence_s`` is an error (LinkError, EXIT_SILENT).
+4. **Liveness.** A HEARTBEAT every ``hb_period_s`` from configure() on, by
+   python-can's periodic send (link.start_heartbeat: a thread, so a busy
+   receive loop does not delay it; a frozen or dead host stops it); a device
+   that sends nothing for ``silence_s`` is an error (LinkError, EXIT_SILENT).
 5. **Errors stop the motion gently.** On a REJECT, a fault, a gap in the
    recording or Ctrl-C the host sends STOP (controlled stop; a second Ctrl-C
    sends QUICK_STOP) and keeps recording until the device is at rest, so the
@@ -35,6 +37,13 @@ The rules this follows:
    after a heartbeat timeout is refused BAD_STATE, but the news is the
    timeout), and a device that drops the stream (IDLE or CONFIGURED after it
    was open: rebooted, reset) ends the run.
+8. **A new stream starts where the arm is.** The device refuses a start point
+   away from where it holds the joints (START_MISMATCH), so start_from_held()
+   asks it (REPORT, app.h C17) before anything else is sent: a start point
+   within one LSB (1e-4 deg) is sent as the held position itself; one
+   farther away is an error naming both positions, or, with ``from_held``,
+   the held position becomes Seq 0 and the file's first waypoint the first
+   move (planned within the limits like any other: no jump).
 7. **Done means every waypoint reached.** FINISHED is a success only when the
    device reached all of the file's waypoints (PROGRESS.ReachedSeq, counted
    across the Seq wrap); a stream that ends early (a STOP from another host,
@@ -66,6 +75,11 @@ def _seq(k):
     return k % SEQ_MOD
 
 
+def format_q_deg(q):
+    """Joint positions for a message: 4 decimals, the protocol's LSB."""
+    return ", ".join(f"{x:.4f}" for x in q)
+
+
 class Session:
     """One stream of ``rows`` (positions, the first is the start) and
     ``speeds`` (0 = none) through ``link``; ``rec`` is a Recorder (required:
@@ -84,8 +98,6 @@ class Session:
         self.eos_time = 0.0
         self.opened = False        # the device has the stream (READY seen)
         self.refused_after_stop = 0  # frames that crossed another host's STOP (rule 7)
-        self.hb_counter = 0
-        self.hb_next = 0.0
         self.sync_out = False      # a SYNC waits for its tick
         self.sync_tick = 0         # rec.ticks when it was sent
         self.sync_time = 0.0
@@ -104,12 +116,6 @@ class Session:
         self.interrupts += 1
 
     # ---- small steps -------------------------------------------------------
-
-    def _heartbeat(self, now):
-        if now >= self.hb_next:
-            self.link.heartbeat(self.hb_counter)
-            self.hb_counter += 1
-            self.hb_next = now + self.hb_period_s
 
     def credits(self):
         st = self.link.status
@@ -196,9 +202,8 @@ class Session:
                             f"{link.status.state_name}", EXIT_SILENT)
 
     def _wait(self, pred, timeout, what):
-        """link.wait_for, staying alive (heartbeats) and checked (_check)."""
+        """link.wait_for, checked (_check)."""
         def step(left_s):
-            self._heartbeat(time.monotonic())
             self._poll(min(left_s, 0.02))
 
         self.link.wait_for(pred, timeout, what, step)
@@ -249,6 +254,25 @@ class Session:
 
     # ---- the procedure -----------------------------------------------------
 
+    def start_from_held(self, from_held, timeout_s, name="the waypoints"):
+        """Rule 8. Returns the held position when it became the start of the
+        stream (a move inserted), else None."""
+        held = self.link.read_report(timeout_s).held
+        if not held:
+            return None     # no setpoints since boot: any start point is taken
+        lsb = proto.signal("REPORT", "HeldQ1").scale
+        first = self.rows[0]
+        if all(abs(round(q / lsb) - round(h / lsb)) <= 1 for q, h in zip(first, held)):
+            self.rows = [held] + list(self.rows[1:])
+            return None
+        if not from_held:
+            raise LinkError(f"the device holds the joints at ({format_q_deg(held)}) but {name} start at "
+                            f"({format_q_deg(first)}); pass --from-held to move from there to the first "
+                            "waypoint, or start the file where the arm is")
+        self.rows = [held] + list(self.rows)
+        self.speeds = [0.0] + list(self.speeds)
+        return held
+
     def connect(self, timeout_s, reset=False):
         """Waits for the device's STATUS; refuses a device that is busy."""
         self.link.wait_for(lambda: self.link.status.seen, timeout_s, "STATUS from the device")
@@ -268,6 +292,7 @@ class Session:
         """Sends the configuration and COMMIT; returns when two STATUS frames
         after the COMMIT have come without a REJECT (the device answers a
         refused item or COMMIT at once, before its next STATUS)."""
+        self.link.start_heartbeat(self.hb_period_s)              # rule 4
         self.link.session = secrets.randbelow(SESSION_MAX) + 1   # rule 6: this run's token
         self.link.expect_config = True
         for can_id, data in proto.config_frames(base=self.link.base, session=self.link.session,
@@ -281,6 +306,7 @@ class Session:
 
     def open_and_preload(self, timeout_s=2.0):
         """Seq 0 (the start point), then rule 2."""
+        self.link.start_heartbeat(self.hb_period_s)   # rule 4 (configure() started it, or a caller's own)
         self._send_waypoint()
         self._wait(lambda: self.link.status.state == S["READY"] and self.link.status.last_seq == 0,
                    timeout_s, "READY status after the start point")
@@ -305,7 +331,6 @@ class Session:
         link.last_rx = time.monotonic()
         while True:
             now = time.monotonic()
-            self._heartbeat(now)
             self._stream_some()
             self._resend_eos(now)
             if self.lockstep:
@@ -336,7 +361,6 @@ class Session:
             link.last_rx = time.monotonic()
             while (time.monotonic() < end and link.status.state in MOVING
                    and time.monotonic() - link.last_rx < self.silence_s):
-                self._heartbeat(time.monotonic())
                 if self.lockstep:  # a quick stop brakes to rest on SYNCs too (app.h C13)
                     self.sync_out = self.sync_out and self.rec.ticks <= self.sync_tick
                     if not self.sync_out and link.status.state in MOVING:
