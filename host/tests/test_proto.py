@@ -296,6 +296,18 @@ def test_busload_figures():
     assert r["timer_load"] == pytest.approx(0.54 + 0.0135 + 0.00135 + 0.00075 + 0.00135)
 
 
+def test_busload_with_setpoints_every_n_ticks():
+    """Issue 15: several arms on one bus. Every 10th tick's 540 setpoint bits
+    at 1 kHz are 5.4 % of 1 Mbit/s; the other periodic frames stay (1.695 %);
+    1 / 7.095 % = 14.09, so 14 such devices; every tick (55.7 %): one."""
+    r = busload.compute(1000.0, 1e6, every=10)
+    assert r["setpoint_load"] == pytest.approx(0.054)
+    assert r["timer_load"] == pytest.approx(0.054 + 0.0135 + 0.00135 + 0.00075 + 0.00135)
+    assert r["devices_per_bus"] == 14 and r["frames_per_s"] == 400
+    assert busload.compute(1000.0, 1e6)["devices_per_bus"] == 1
+    assert busload.compute(500.0, 1e6)["devices_per_bus"] == 3     # 28.695 %
+
+
 def test_busload_main(capsys):
     assert busload.main([]) == 0
     out = capsys.readouterr().out

@@ -1,7 +1,7 @@
 """``python -m parablend busload``: CAN bus load of the protocol, from the DBC.
 
     python -m parablend busload [--rate HZ] [--bitrate BIT_S] [--waypoints N]
-                                [--dbc PATH]
+                                [--every N] [--dbc PATH]
 
 Worst-case bit stuffing on a classic CAN bus with 11-bit identifiers: a data
 frame with n data bytes has 47 + 8n bits (SOF, identifier, RTR, IDE, r0, DLC,
@@ -13,7 +13,9 @@ is 111 bits unstuffed and 135 bits at worst.
 
 The setpoint stream (the SETPOINT_* messages, one frame each per tick) is
 counted from the DBC; the other periodic frames from their GenMsgCycleTime
-(their longest interval). For comparison: CANopen cyclic synchronous
+(their longest interval); with ``--every N`` (CONFIG TELEMETRY_EVERY, app.h
+C18) the setpoints of every Nth tick only, and how many such devices one
+bus carries in timer mode. For comparison: CANopen cyclic synchronous
 position (CSP) with one RPDO (controlword + target position, 6 bytes) and one
 TPDO (statusword + position actual value, 6 bytes) per axis and a SYNC
 (0 bytes) per tick.
@@ -45,8 +47,9 @@ def canopen_csp(axes=4, rate_hz=1000.0, bitrate=1e6, rpdo_bytes=6, tpdo_bytes=6,
     return bits, bits * rate_hz / bitrate
 
 
-def compute(rate_hz=1000.0, bitrate=1e6, waypoints_per_s=100.0, db=None):
-    """All the figures, as a dict (see main() for what they mean)."""
+def compute(rate_hz=1000.0, bitrate=1e6, waypoints_per_s=100.0, db=None, every=1):
+    """All the figures, as a dict (see main() for what they mean); ``every``:
+    setpoints every that many ticks (the rest of the traffic unchanged)."""
     db = db or proto.load()
     sp = [m for m in db.messages if m.name.startswith(SETPOINT_PREFIX)]
     if not sp:
@@ -63,7 +66,7 @@ def compute(rate_hz=1000.0, bitrate=1e6, waypoints_per_s=100.0, db=None):
     sync_bits = frame_bits(sync.length)
     wp = db.get_message_by_name("WAYPOINT")
     wp_bits = WAYPOINT_PARTS * frame_bits(wp.length)
-    sp_load = sp_bits * rate_hz / bitrate
+    sp_load = sp_bits * rate_hz / every / bitrate
     per_load = sum(p[4] for p in periodic)
     sync_load = sync_bits * rate_hz / bitrate
     # Lockstep: every tick's answer ends with a PROGRESS (app.h C12), which
@@ -80,7 +83,8 @@ def compute(rate_hz=1000.0, bitrate=1e6, waypoints_per_s=100.0, db=None):
         "setpoint_frames": len(sp), "setpoint_bytes": [m.length for m in sp],
         "setpoint_bits_per_tick": sp_bits, "setpoint_bits_unstuffed": sp_bits_plain,
         "setpoint_load": sp_load,
-        "frames_per_s": len(sp) * rate_hz,
+        "frames_per_s": len(sp) * rate_hz / every, "every": every,
+        "devices_per_bus": int(1.0 // timer),
         "max_frames_per_s_8byte": bitrate / frame_bits(8),
         "periodic": periodic, "periodic_load": per_load,
         "sync_bits": sync_bits, "sync_load": sync_load,
@@ -108,7 +112,9 @@ def format_report(r):
     for name, n, cyc, bits, load in r["periodic"]:
         lines.append(f"  + {name} at least every {cyc} ms ({n} bytes, {bits} bits): {pct(load)}")
     lines += [
-        f"  = periodic traffic, timer mode: {pct(r['timer_load'])}",
+        f"  = periodic traffic, timer mode: {pct(r['timer_load'])}"
+        + (f" (setpoints every {r['every']} ticks)" if r["every"] != 1 else "")
+        + f": {r['devices_per_bus']} such device(s) on one bus",
         f"  + SYNC and PROGRESS every tick in lockstep mode ({proto.load().get_message_by_name('SYNC').length} + 8 bytes, {r['sync_bits']} + "
         f"{frame_bits(8)} bits, less the periodic PROGRESS): {pct(r['sync_load'])}"
         f" -> {pct(r['lockstep_load'])}",
@@ -128,12 +134,17 @@ def main(argv=None):
     ap.add_argument("--bitrate", type=float, default=1e6, help="bus bit rate (default 1000000)")
     ap.add_argument("--waypoints", type=float, default=100.0,
                     help="waypoints per second to show the load of (default 100)")
+    ap.add_argument("--every", type=int, default=1,
+                    help="setpoints every N ticks (CONFIG TELEMETRY_EVERY, default 1)")
     ap.add_argument("--dbc", default=None, help=f"DBC file (default {proto.DBC_PATH})")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    every_sig = proto.signal("CONFIG", "TelemetryEvery")
     if args.rate <= 0 or args.bitrate <= 0 or args.waypoints < 0:
         ap.error("--rate and --bitrate must be > 0, --waypoints >= 0")
+    if not every_sig.minimum <= args.every <= every_sig.maximum:
+        ap.error(f"--every: {every_sig.minimum:g}..{every_sig.maximum:g} (the DBC's TelemetryEvery)")
     db = proto.load(args.dbc) if args.dbc else None
-    print(format_report(compute(args.rate, args.bitrate, args.waypoints, db)))
+    print(format_report(compute(args.rate, args.bitrate, args.waypoints, db, args.every)))
     return EXIT_OK
 
 
