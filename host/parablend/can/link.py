@@ -39,7 +39,6 @@ import socket
 import struct
 import threading
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import can
@@ -319,11 +318,21 @@ class Link:
                                       data=bytes(m.data), is_extended_id=False,
                                       channel=self._channel, is_rx=False))
 
+        def keep_going(exc):
+            # A full TX queue or a link that is down is waited out (as
+            # send_raw does, app.h C3): this beat is lost, the next one is
+            # tried; anything else ends the task, and the device's timeout
+            # then says that the host is gone.
+            code, text = getattr(exc, "error_code", None), str(exc)
+            return (code in (errno.ENOBUFS, errno.ENETDOWN)
+                    or "No buffer space" in text or "Network is down" in text)
+
         self._sent_hb = True
-        with warnings.catch_warnings():
-            # SocketCAN says it falls back to a thread for a modifier: wanted.
-            warnings.simplefilter("ignore")
-            self._hb_task = self.bus.send_periodic(msg, period_s, modifier_callback=next_beat)
+        # The task bus.send_periodic() makes for a modifier on any interface,
+        # made here to give it on_error, which send_periodic() does not pass
+        # (python-can 4.6): without it the first ENOBUFS ends the heartbeat.
+        self._hb_task = can.broadcastmanager.ThreadBasedCyclicSendTask(
+            self.bus, threading.Lock(), msg, period_s, on_error=keep_going, modifier_callback=next_beat)
 
     def stop_heartbeat(self):
         if self._hb_task is not None:
