@@ -76,7 +76,8 @@ static void check_sent(void *user, uint32_t id, const uint8_t *data, uint8_t len
     (void)user;
     FZ_CHECK(id >= base && id - base < PB_PROTO_ID_SPAN, "frame 0x%x sent outside the block", (unsigned)id);
     const uint32_t off = id - base;
-    FZ_CHECK((off >= 2u && off <= 8u) || off == 0xCu, "frame offset 0x%x is not device -> host", (unsigned)off);
+    FZ_CHECK((off >= 2u && off <= 8u) || off == 0xCu || off == 0xDu, "frame offset 0x%x is not device -> host",
+             (unsigned)off);
     FZ_CHECK(len == 8u, "frame 0x%x sent with len %u", (unsigned)id, len);
     if (off >= 2u && off <= 5u) {
         check_setpoint(off - 2u, data);
@@ -84,6 +85,11 @@ static void check_sent(void *user, uint32_t id, const uint8_t *data, uint8_t len
         struct parablend_can_status_t s;
         FZ_CHECK(parablend_can_status_unpack(&s, data, 8u) == 0, "STATUS does not unpack");
         FZ_CHECK(s.state <= PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE, "STATUS.State %u", s.state);
+    } else if (off == 0xDu) {
+        struct parablend_can_report_t r;
+        FZ_CHECK(parablend_can_report_unpack(&r, data, 8u) == 0, "REPORT does not unpack");
+        FZ_CHECK(parablend_can_report_item_is_in_range(r.item) && r.valid <= 1u, "REPORT Item %u, Valid %u", r.item,
+                 r.valid);
     }
 }
 
