@@ -12,7 +12,7 @@
 ///   app_state.c   the state table of docs/protocol.md section 6: every
 ///                 state change, the heartbeat, the faults
 ///   app_tx.c      everything sent: SETPOINT, REJECT, STATUS, PROGRESS,
-///                 TIMING, and the retries of what is still due
+///                 TIMING, REPORT, and the retries of what is still due
 ///
 /// Every declaration is pb_appi_* so that nothing collides with the names of
 /// an MCU vendor's code once the layer is linked into a firmware image.
