@@ -262,6 +262,7 @@ def run_stream(args, cmd):
             s.connect(args.timeout, reset=args.reset)
             held = s.start_from_held(args.from_held, args.timeout, args.waypoints)
             if held is not None:
+                progress.total = len(s.rows) - 1   # the move from the held position counts
                 print(f"parablend {cmd}: the device holds the joints at ({format_q_deg(held)}): "
                       "the stream starts there (verify against the waypoints with that row first)",
                       file=sys.stderr)
