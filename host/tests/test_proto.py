@@ -67,13 +67,13 @@ def test_identifier_map():
     msgs = sorted(db().messages, key=lambda m: m.frame_id)
     assert [m.name for m in msgs] == [
         "CONTROL", "SYNC", "SETPOINT_J1", "SETPOINT_J2", "SETPOINT_J3", "SETPOINT_J4",
-        "REJECT", "STATUS", "PROGRESS", "HEARTBEAT", "WAYPOINT", "CONFIG", "TIMING"]
+        "REJECT", "STATUS", "PROGRESS", "HEARTBEAT", "WAYPOINT", "CONFIG", "TIMING", "REPORT"]
     for off, m in enumerate(msgs):
         assert m.frame_id == proto.DBC_BASE + off
         assert not m.is_extended_frame and not m.is_fd
         assert m.length <= 8
         assert m.comment
-        assert m.senders == (["DEVICE"] if m.name.startswith(("SETPOINT", "REJECT", "STATUS", "PROGRESS", "TIMING"))
+        assert m.senders == (["DEVICE"] if m.name.startswith(("SETPOINT", "REJECT", "STATUS", "PROGRESS", "TIMING", "REPORT"))
                              else ["HOST"])
         for s in m.signals:
             assert s.byte_order == "little_endian"
@@ -93,7 +93,8 @@ def test_base_range():
     assert proto.frame_id("CONFIG", 0x240) == 0x24B
     assert proto.message_for_id(0x243, 0x240).name == "SETPOINT_J2"
     assert proto.message_for_id(0x24C, 0x240).name == "TIMING"
-    assert proto.message_for_id(0x24D, 0x240) is None  # reserved offset
+    assert proto.message_for_id(0x24D, 0x240).name == "REPORT"
+    assert proto.message_for_id(0x24E, 0x240) is None  # reserved offset
     assert proto.message_for_id(0x250, 0x240) is None  # another block
     with pytest.raises(ValueError):
         proto.frame_id("CONTROL", 0x080)
@@ -270,7 +271,7 @@ def test_config_frames():
     frames = proto.config_frames(vmax=[10, 20, 30, 40], amax=20, jmax=0, qmin=-170, qmax=170.5,
                                  ratio=0.8, rate_hz=1000, min_ramp_ticks=4, hb_timeout_ms=200, base=0x300,
                                  session=0xBEEF)
-    assert len(frames) == 4 + 5 * 4 + 1
+    assert len(frames) == 5 + 5 * 4 + 1
     decoded = [proto.decode(i, d, base=0x300)[1] for i, d in frames]
     assert all(i == 0x30B for i, _ in frames)
     assert decoded[-1] == {"Item": 0, "CommitVersion": proto.PROTO_VERSION, "Session": 0xBEEF}
@@ -278,6 +279,7 @@ def test_config_frames():
     flat = {k: v for d in decoded for k, v in d.items() if k != "Item"}
     assert flat["Vmax4"] == 40.0 and flat["Amax2"] == 20.0 and flat["Qmax3"] == 170.5
     assert flat["RateHz"] == 1000 and flat["HbTimeoutMs"] == 200
+    assert flat["TelemetryEvery"] == 1   # always sent: the device keeps another host's N
     assert flat["Ratio"] == pytest.approx(0.8, rel=1e-7)
     with pytest.raises(Exception):
         proto.config_frames(vmax=500, amax=20)  # beyond the setpoint velocity range
@@ -314,6 +316,18 @@ def test_busload_figures():
     assert periodic["TIMING"] == (8, 100, 135)
     assert set(periodic) == {"STATUS", "PROGRESS", "HEARTBEAT", "TIMING"}
     assert r["timer_load"] == pytest.approx(0.54 + 0.0135 + 0.00135 + 0.00075 + 0.00135)
+
+
+def test_busload_with_setpoints_every_n_ticks():
+    """Issue 15: several arms on one bus. Every 10th tick's 540 setpoint bits
+    at 1 kHz are 5.4 % of 1 Mbit/s; the other periodic frames stay (1.695 %);
+    1 / 7.095 % = 14.09, so 14 such devices; every tick (55.7 %): one."""
+    r = busload.compute(1000.0, 1e6, every=10)
+    assert r["setpoint_load"] == pytest.approx(0.054)
+    assert r["timer_load"] == pytest.approx(0.054 + 0.0135 + 0.00135 + 0.00075 + 0.00135)
+    assert r["devices_per_bus"] == 14 and r["frames_per_s"] == 400
+    assert busload.compute(1000.0, 1e6)["devices_per_bus"] == 1
+    assert busload.compute(500.0, 1e6)["devices_per_bus"] == 3     # 28.695 %
 
 
 def test_busload_main(capsys):

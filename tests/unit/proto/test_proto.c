@@ -250,12 +250,24 @@ static double need(row_t *r, const char *name)
     R(config, rate_hz, "RateHz")                                                                   \
     R(config, min_ramp_ticks, "MinRampTicks")                                                      \
     R(config, hb_timeout_ms, "HbTimeoutMs")                                                        \
+    R(config, telemetry_every, "TelemetryEvery")                                                   \
     CFG4(S, "Vmax", vmax) CFG4(S, "Amax", amax) CFG4(S, "Jmax", jmax)                              \
     CFG4(S, "Qmin", qmin) CFG4(S, "Qmax", qmax)
 #define SIGS_TIMING(S, R)                                                                          \
     R(timing, missed_ticks, "MissedTicks")                                                         \
     S(timing, worst_latency_us, "WorstLatencyUs", 0.0)                                             \
     S(timing, mean_latency_us, "MeanLatencyUs", 0.0)
+/* REPORT: the held items (the WAYPOINT position encoding) and, of the
+ * configuration items (CONFIG's layout, checked there), Vmax1 and RateHz. */
+#define SIGS_REPORT(S, R)                                                                          \
+    S(report, item, "Item", 0.0)                                                                   \
+    S(report, valid, "Valid", 0.0)                                                                 \
+    S(report, held_q1, "HeldQ1", 1e-4)                                                             \
+    S(report, held_q2, "HeldQ2", 1e-4)                                                             \
+    S(report, held_q3, "HeldQ3", 1e-4)                                                             \
+    S(report, held_q4, "HeldQ4", 1e-4)                                                             \
+    S(report, vmax1, "Vmax1", F32)                                                                 \
+    R(report, rate_hz, "RateHz")
 
 #define ENC_S(msg, field, dbc, tol) ENC(msg, field, dbc);
 #define DEC_S(msg, field, dbc, tol) DEC(msg, field, dbc, tol);
@@ -298,6 +310,7 @@ CHECK_MSG(heartbeat, SIGS_HEARTBEAT)
 CHECK_MSG(waypoint, SIGS_WAYPOINT)
 CHECK_MSG(config, SIGS_CONFIG)
 CHECK_MSG(timing, SIGS_TIMING)
+CHECK_MSG(report, SIGS_REPORT)
 
 typedef struct {
     const char *name;
@@ -321,6 +334,7 @@ static msg_t g_msgs[] = {
     {"WAYPOINT", PARABLEND_CAN_WAYPOINT_FRAME_ID, PARABLEND_CAN_WAYPOINT_LENGTH, check_waypoint, 0},
     {"CONFIG", PARABLEND_CAN_CONFIG_FRAME_ID, PARABLEND_CAN_CONFIG_LENGTH, check_config, 0},
     {"TIMING", PARABLEND_CAN_TIMING_FRAME_ID, PARABLEND_CAN_TIMING_LENGTH, check_timing, 0},
+    {"REPORT", PARABLEND_CAN_REPORT_FRAME_ID, PARABLEND_CAN_REPORT_LENGTH, check_report, 0},
 };
 #define N_MSGS ((int)(sizeof g_msgs / sizeof g_msgs[0]))
 
