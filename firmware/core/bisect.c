@@ -1,16 +1,26 @@
 /// Fixed-step bisection (bisect.h).
 #include "parablend/bisect.h"
 
+/// One halving of [*lo, *hi] on pred(mid) (true: lo = mid). Returns 0 once
+/// mid is an end of the bracket (it is a few ulps wide): every later step
+/// would evaluate pred at that same point and leave the bracket as it is,
+/// so stopping there changes no result, only the work.
+static int halve(pb_pred_fn pred, const void *ctx, pb_real_t *lo, pb_real_t *hi, int keep_lo)
+{
+    const pb_real_t mid = PB_R(0.5) * (*lo + *hi);
+    const int moved_end = (mid == *lo || mid == *hi);
+    if ((pred(ctx, mid) != 0) == (keep_lo != 0)) {
+        *lo = mid;
+    } else {
+        *hi = mid;
+    }
+    return !moved_end;
+}
+
 pb_real_t pb_bisect_keep_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                             int steps)
 {
-    for (int i = 0; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (pred(ctx, mid)) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    for (int i = 0; i < steps && halve(pred, ctx, &lo, &hi, 1); i++) {
     }
     return lo;
 }
@@ -18,13 +28,7 @@ pb_real_t pb_bisect_keep_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_r
 pb_real_t pb_bisect_keep_hi(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                             int steps)
 {
-    for (int i = 0; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (pred(ctx, mid)) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
+    for (int i = 0; i < steps && halve(pred, ctx, &lo, &hi, 0); i++) {
     }
     return hi;
 }
@@ -50,6 +54,32 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
         }
     }
     return lo;
+}
+
+/// The fallback bisections of pb_root and pb_root_free as predicates of
+/// pb_bisect_keep_lo: "f(mid) <= target" and "f(mid) <= 0".
+typedef struct {
+    pb_slope_fn f;
+    const void *ctx;
+    pb_real_t target;
+} slope_below_t;
+
+static int slope_below(const void *ctx, pb_real_t x)
+{
+    const slope_below_t *b = (const slope_below_t *)ctx;
+    pb_real_t slope;
+    return b->f(b->ctx, x, &slope) <= b->target;
+}
+
+typedef struct {
+    pb_value_fn f;
+    const void *ctx;
+} value_below_t;
+
+static int value_below(const void *ctx, pb_real_t x)
+{
+    const value_below_t *b = (const value_below_t *)ctx;
+    return b->f(b->ctx, x) <= PB_R(0.0);
 }
 
 pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo, pb_real_t hi,
@@ -128,29 +158,8 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
     /* No convergence (f jumps over the target at a kink, or Newton kept
      * overshooting out of the bracket): the bisection's own steps on what
      * is left of the bracket, keeping the side where f <= target. */
-    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (f(ctx, mid, &slope) <= target) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
-}
-
-/// Bisection steps on [lo, hi] for "f(mid) <= 0" (pb_root_free's fallback).
-static pb_real_t bisect_rest(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi)
-{
-    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (f(ctx, mid) <= PB_R(0.0)) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
+    const slope_below_t b = {f, ctx, target};
+    return pb_bisect_keep_lo(slope_below, &b, lo, hi, PB_BISECT_STEPS);
 }
 
 pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
@@ -198,5 +207,6 @@ pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_rea
             side = 1;
         }
     }
-    return bisect_rest(f, ctx, lo, hi);
+    const value_below_t b = {f, ctx};
+    return pb_bisect_keep_lo(value_below, &b, lo, hi, PB_BISECT_STEPS);
 }
