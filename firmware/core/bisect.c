@@ -163,19 +163,43 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
 }
 
 pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
-                       pb_real_t rel_tol)
+                       pb_real_t rel_tol, const pb_real_t *jumps, int n_jumps)
 {
-    return pb_root_free_from(f, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol);
+    return pb_root_free_from(f, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol, jumps, n_jumps);
 }
 
 pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t f_lo,
-                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol)
+                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol,
+                            const pb_real_t *jumps, int n_jumps)
 {
     if (!(f_lo <= PB_R(0.0))) {
         return lo;
     }
     if (f_hi <= PB_R(0.0)) {
         return hi;
+    }
+    const value_below_t b = {f, ctx};
+    /* Each named jump narrows the bracket from both sides of it; a root
+     * between the two is the jump itself: bisection, from a few ulps. */
+    for (int i = 0; i < n_jumps; i++) {
+        const pb_real_t d = PB_JUMP_REL * PB_FABS(jumps[i]);
+        const pb_real_t a = jumps[i] - d, z = jumps[i] + d;
+        if (!(a > lo && z < hi)) {
+            continue;
+        }
+        const pb_real_t f_a = f(ctx, a);
+        if (f_a > PB_R(0.0)) {
+            hi = a;
+            f_hi = f_a;
+            continue;
+        }
+        const pb_real_t f_z = f(ctx, z);
+        if (f_z <= PB_R(0.0)) {
+            lo = z;
+            f_lo = f_z;
+            continue;
+        }
+        return pb_bisect_keep_lo(value_below, &b, a, z, PB_BISECT_STEPS);
     }
     /* Which end the last step moved; an end kept twice in a row has its
      * value scaled (Anderson-Bjorck), so that false position does not stall. */
@@ -207,6 +231,5 @@ pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_rea
             side = 1;
         }
     }
-    const value_below_t b = {f, ctx};
     return pb_bisect_keep_lo(value_below, &b, lo, hi, PB_BISECT_STEPS);
 }

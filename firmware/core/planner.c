@@ -195,7 +195,9 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
         return PB_FIT_TOO_SLOW;
     }
     const fit_ctx_t x = {law, us, s, dur};
-    pb_real_t lo = pb_root_free(end_excess, &x, PB_R(0.0), ue, PB_ROOT_TOL);
+    pb_real_t jumps[PB_SEG_JUMPS];
+    const int nj = pb_seg_excess_jumps(law, us, dur, jumps);
+    pb_real_t lo = pb_root_free(end_excess, &x, PB_R(0.0), ue, PB_ROOT_TOL, jumps, nj);
     const int moved = lo > PB_R(0.0);
     if (moved && pb_seg_fit(law, us, lo, s, dur, cap, &trial) == PB_FIT_OK) {
         *seg = trial;

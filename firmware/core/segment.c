@@ -552,6 +552,23 @@ pb_real_t pb_seg_fast_excess(const pb_trans_law_t *law, pb_real_t us, pb_real_t 
     return (f.d_low - f.tol) - s_deg;
 }
 
+int pb_seg_excess_jumps(const pb_trans_law_t *law, pb_real_t w, pb_real_t dur_s, pb_real_t *out)
+{
+    /* fit_frame: TOO_SLOW unless Tt(|u - w|) fits; a dip once Tt(|u - w|) + F fits. */
+    const pb_real_t t = dur_s * (PB_R(1.0) + PB_EPS);
+    const pb_real_t x[2] = {pb_trans_max_change(law, t), pb_trans_max_change(law, t - law->floor_s)};
+    int n = 0;
+    for (int i = 0; i < 2; i++) {
+        if (x[i] > PB_R(0.0)) {
+            if (w - x[i] > PB_R(0.0)) {
+                out[n++] = w - x[i];
+            }
+            out[n++] = w + x[i];
+        }
+    }
+    return n;
+}
+
 int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
                     pb_real_t dur_s)
 {

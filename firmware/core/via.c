@@ -105,8 +105,10 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
         const pb_real_t e_u = v4_excess(&x, u); /* > 0: V4 fails at u */
         const pb_real_t e_0 = (e_u > PB_R(0.0)) ? v4_excess(&x, PB_R(0.0)) : PB_R(1.0);
         if (!(e_0 > PB_R(0.0))) {
+            pb_real_t jumps[PB_SEG_JUMPS];
+            const int nj = pb_seg_excess_jumps(law, in->cap_next_deg_s, in->t_next_s, jumps);
             const pb_real_t root = pb_root_free_from(v4_excess, &x, PB_R(0.0), e_0, u, e_u,
-                                                     PB_R(0.25) * PB_REPLAY_TOL);
+                                                     PB_R(0.25) * PB_REPLAY_TOL, jumps, nj);
             u = pb_bisect_replay_lo(v4_holds, &x, PB_R(0.0), u, VIA_STEPS, root);
         }
     }

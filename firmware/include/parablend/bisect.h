@@ -72,13 +72,23 @@ typedef pb_real_t (*pb_value_fn)(const void *ctx, pb_real_t x);
 /// converged when the bracket is below rel_tol of its magnitude (PB_ROOT_TOL:
 /// to rounding; PB_REPLAY_TOL / 4 is enough for pb_bisect_replay_lo); otherwise (f jumps)
 /// PB_BISECT_STEPS bisection steps on what is left. Returns a point where
-/// f <= 0, at the root to rounding. Bounded work.
+/// f <= 0, at the root to rounding. Where f may jump over 0 (false position
+/// cannot converge on a jump), jumps[0 .. n_jumps-1] (any order, those
+/// outside the bracket ignored) name where, to rounding: f is evaluated
+/// PB_JUMP_REL of it either side of each, which narrows the bracket, and a
+/// root between the two goes straight to the bisection, a few steps from
+/// the boundary it converges to. Bounded work.
 pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
-                       pb_real_t rel_tol);
+                       pb_real_t rel_tol, const pb_real_t *jumps, int n_jumps);
 
 /// pb_root_free() with f(lo) and f(hi) already known (f_lo, f_hi).
 pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t f_lo,
-                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol);
+                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol,
+                            const pb_real_t *jumps, int n_jumps);
+
+/// How far either side of a named jump pb_root_free looks (relative): well
+/// above the rounding of where the jump is computed.
+#define PB_JUMP_REL (PB_R(1024.0) * PB_ROOT_ULP)
 
 /// Newton steps of pb_root(): from a bracket on which f is smooth, enough
 /// for the resolution of the type (quadratic convergence).

@@ -82,6 +82,18 @@ int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_re
 pb_real_t pb_seg_fast_excess(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
                              pb_real_t s_deg, pb_real_t dur_s);
 
+/// Most speeds pb_seg_excess_jumps() gives.
+#define PB_SEG_JUMPS 4
+
+/// Where pb_seg_fast_excess() jumps as a function of one end speed u, the
+/// other end speed w and the duration fixed: u = w -+ X where the shortest
+/// transition between them starts to fit in dur_s (below it the fit is
+/// TOO_SLOW) and where the dip starts to exist (Tt(|u - w|) + F fits: the
+/// slowest distance drops). Each is exact to rounding (pb_trans_max_change).
+/// The root searches over an end speed (V4, R4) bracket their root by them
+/// (bisect.h pb_root_free). Writes the positive ones, at most PB_SEG_JUMPS. O(1).
+int pb_seg_excess_jumps(const pb_trans_law_t *law, pb_real_t w, pb_real_t dur_s, pb_real_t *out);
+
 /// A hold: the joint stays where it is.
 void pb_seg_hold(pb_seg_t *seg);
 
