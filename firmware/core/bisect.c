@@ -162,15 +162,48 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
     return pb_bisect_keep_lo(slope_below, &b, lo, hi, PB_BISECT_STEPS);
 }
 
-pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
-                       pb_real_t rel_tol, const pb_real_t *jumps, int n_jumps)
+/// pb_root_free's look at the named jumps inside [*lo, *hi]: f either side
+/// of each narrows the bracket; 1 and *root (the bisection's boundary, from
+/// a few ulps) if f crosses 0 between the two sides of one.
+static int narrow_at_jumps(pb_value_fn f, pb_jumps_fn where, const void *ctx, pb_real_t *lo,
+                           pb_real_t *f_lo, pb_real_t *hi, pb_real_t *f_hi, pb_real_t *root)
 {
-    return pb_root_free_from(f, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol, jumps, n_jumps);
+    pb_real_t jumps[PB_JUMPS_MAX];
+    const int n_jumps = (where != NULL) ? where(ctx, jumps) : 0;
+    for (int i = 0; i < n_jumps; i++) {
+        const pb_real_t d = PB_JUMP_REL * PB_FABS(jumps[i]);
+        const pb_real_t a = jumps[i] - d, z = jumps[i] + d;
+        if (!(a > *lo && z < *hi)) {
+            continue;
+        }
+        const pb_real_t f_a = f(ctx, a);
+        if (f_a > PB_R(0.0)) {
+            *hi = a;
+            *f_hi = f_a;
+            continue;
+        }
+        const pb_real_t f_z = f(ctx, z);
+        if (f_z <= PB_R(0.0)) {
+            *lo = z;
+            *f_lo = f_z;
+            continue;
+        }
+        const value_below_t b = {f, ctx};
+        *root = pb_bisect_keep_lo(value_below, &b, a, z, PB_BISECT_STEPS);
+        return 1;
+    }
+    return 0;
 }
 
-pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t f_lo,
-                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol,
-                            const pb_real_t *jumps, int n_jumps)
+pb_real_t pb_root_free(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                       pb_real_t lo, pb_real_t hi, pb_real_t rel_tol)
+{
+    return pb_root_free_from(f, jumps, jump_after, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol);
+}
+
+pb_real_t pb_root_free_from(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                            pb_real_t lo, pb_real_t f_lo, pb_real_t hi, pb_real_t f_hi,
+                            pb_real_t rel_tol)
 {
     if (!(f_lo <= PB_R(0.0))) {
         return lo;
@@ -179,34 +212,21 @@ pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_rea
         return hi;
     }
     const value_below_t b = {f, ctx};
-    /* Each named jump narrows the bracket from both sides of it; a root
-     * between the two is the jump itself: bisection, from a few ulps. */
-    for (int i = 0; i < n_jumps; i++) {
-        const pb_real_t d = PB_JUMP_REL * PB_FABS(jumps[i]);
-        const pb_real_t a = jumps[i] - d, z = jumps[i] + d;
-        if (!(a > lo && z < hi)) {
-            continue;
-        }
-        const pb_real_t f_a = f(ctx, a);
-        if (f_a > PB_R(0.0)) {
-            hi = a;
-            f_hi = f_a;
-            continue;
-        }
-        const pb_real_t f_z = f(ctx, z);
-        if (f_z <= PB_R(0.0)) {
-            lo = z;
-            f_lo = f_z;
-            continue;
-        }
-        return pb_bisect_keep_lo(value_below, &b, a, z, PB_BISECT_STEPS);
-    }
     /* Which end the last step moved; an end kept twice in a row has its
      * value scaled (Anderson-Bjorck), so that false position does not stall. */
     int side = 0;
     for (int i = 0; i < PB_ROOT_STEPS; i++) {
         if (f_lo == PB_R(0.0) || hi - lo <= rel_tol * (PB_FABS(lo) + PB_FABS(hi))) {
             return lo; /* at the root, or converged to rounding */
+        }
+        if (i == jump_after) {
+            /* Not converged yet: a named jump still inside the bracket may
+             * be where f crosses 0 (false position stalls there). */
+            pb_real_t root;
+            if (narrow_at_jumps(f, jumps, ctx, &lo, &f_lo, &hi, &f_hi, &root)) {
+                return root;
+            }
+            side = 0;
         }
         pb_real_t x = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
         if (!(x > lo && x < hi)) {

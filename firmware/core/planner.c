@@ -158,6 +158,13 @@ static pb_real_t end_excess(const void *ctx, pb_real_t ue)
     return pb_seg_fast_excess(x->law, x->us, ue, x->s, x->dur);
 }
 
+/// Where end_excess jumps (pb_seg_excess_jumps, the other end at us).
+static int end_jumps(const void *ctx, pb_real_t *out)
+{
+    const fit_ctx_t *x = (const fit_ctx_t *)ctx;
+    return pb_seg_excess_jumps(x->law, x->us, x->dur, out);
+}
+
 /// (R4) fit joint j to dur; lowers its end speed if it would arrive too fast.
 ///
 /// docs/algorithm.md 4, R4: bisect the end speed on [0, ue] (TOO_FAST ->
@@ -195,9 +202,8 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
         return PB_FIT_TOO_SLOW;
     }
     const fit_ctx_t x = {law, us, s, dur};
-    pb_real_t jumps[PB_SEG_JUMPS];
-    const int nj = pb_seg_excess_jumps(law, us, dur, jumps);
-    pb_real_t lo = pb_root_free(end_excess, &x, PB_R(0.0), ue, PB_ROOT_TOL, jumps, nj);
+    /* False position first (its root is mostly smooth); the jumps after 8 steps. */
+    pb_real_t lo = pb_root_free(end_excess, end_jumps, 8, &x, PB_R(0.0), ue, PB_ROOT_TOL);
     const int moved = lo > PB_R(0.0);
     if (moved && pb_seg_fit(law, us, lo, s, dur, cap, &trial) == PB_FIT_OK) {
         *seg = trial;

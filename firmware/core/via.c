@@ -60,6 +60,13 @@ static pb_real_t v4_excess(const void *ctx, pb_real_t u)
     return pb_seg_fast_excess(x->law, u, in->cap_next_deg_s, in->s_next_deg, in->t_next_s);
 }
 
+/// Where v4_excess jumps (pb_seg_excess_jumps, the other end at capn).
+static int v4_jumps(const void *ctx, pb_real_t *out)
+{
+    const via_ctx_t *x = (const via_ctx_t *)ctx;
+    return pb_seg_excess_jumps(x->law, x->in->cap_next_deg_s, x->in->t_next_s, out);
+}
+
 static int v4_holds(const void *ctx, pb_real_t u) { return !(v4_excess(ctx, u) > PB_R(0.0)); }
 
 pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_deg,
@@ -105,10 +112,11 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
         const pb_real_t e_u = v4_excess(&x, u); /* > 0: V4 fails at u */
         const pb_real_t e_0 = (e_u > PB_R(0.0)) ? v4_excess(&x, PB_R(0.0)) : PB_R(1.0);
         if (!(e_0 > PB_R(0.0))) {
-            pb_real_t jumps[PB_SEG_JUMPS];
-            const int nj = pb_seg_excess_jumps(law, in->cap_next_deg_s, in->t_next_s, jumps);
-            const pb_real_t root = pb_root_free_from(v4_excess, &x, PB_R(0.0), e_0, u, e_u,
-                                                     PB_R(0.25) * PB_REPLAY_TOL, jumps, nj);
+            /* The jumps first: where V4 binds its root is often at one
+             * (the worst pushes of the bench); on the paper case this costs
+             * about 180 instructions a push (docs/algorithm.md 2). */
+            const pb_real_t root = pb_root_free_from(v4_excess, v4_jumps, 0, &x, PB_R(0.0), e_0, u,
+                                                     e_u, PB_R(0.25) * PB_REPLAY_TOL);
             u = pb_bisect_replay_lo(v4_holds, &x, PB_R(0.0), u, VIA_STEPS, root);
         }
     }

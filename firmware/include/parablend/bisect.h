@@ -64,6 +64,12 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
 /// A function of x (value only), for pb_root_free().
 typedef pb_real_t (*pb_value_fn)(const void *ctx, pb_real_t x);
 
+/// Where that function may jump (pb_root_free): writes at most
+/// PB_JUMPS_MAX points to out, returns how many.
+typedef int (*pb_jumps_fn)(const void *ctx, pb_real_t *out);
+
+#define PB_JUMPS_MAX 4
+
 /// The boundary pb_bisect_keep_lo finds for "f(mid) <= 0" on [lo, hi], for
 /// f non-decreasing there with f(lo) <= 0 < f(hi) (neither is assumed to be
 /// evaluated by the caller: both are evaluated here), where f has no slope
@@ -73,22 +79,26 @@ typedef pb_real_t (*pb_value_fn)(const void *ctx, pb_real_t x);
 /// to rounding; PB_REPLAY_TOL / 4 is enough for pb_bisect_replay_lo); otherwise (f jumps)
 /// PB_BISECT_STEPS bisection steps on what is left. Returns a point where
 /// f <= 0, at the root to rounding. Where f may jump over 0 (false position
-/// cannot converge on a jump), jumps[0 .. n_jumps-1] (any order, those
-/// outside the bracket ignored) name where, to rounding: f is evaluated
-/// PB_JUMP_REL of it either side of each, which narrows the bracket, and a
-/// root between the two goes straight to the bisection, a few steps from
-/// the boundary it converges to. Bounded work.
-pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
-                       pb_real_t rel_tol, const pb_real_t *jumps, int n_jumps);
+/// cannot converge on a jump), jumps (NULL: none) names where, to rounding,
+/// at most PB_JUMPS_MAX points in any order, asked for only if jump_after
+/// steps have not converged (0: before the first): then f is evaluated
+/// PB_JUMP_REL of each jump still inside the bracket either side of it,
+/// which narrows the bracket, and a root between the two goes straight to
+/// the bisection, a few steps from the boundary it converges to. Bounded
+/// work: at most 2 + PB_ROOT_STEPS + 2 PB_JUMPS_MAX + PB_BISECT_STEPS
+/// evaluations.
+pb_real_t pb_root_free(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                       pb_real_t lo, pb_real_t hi, pb_real_t rel_tol);
 
 /// pb_root_free() with f(lo) and f(hi) already known (f_lo, f_hi).
-pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t f_lo,
-                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol,
-                            const pb_real_t *jumps, int n_jumps);
+pb_real_t pb_root_free_from(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                            pb_real_t lo, pb_real_t f_lo, pb_real_t hi, pb_real_t f_hi,
+                            pb_real_t rel_tol);
 
 /// How far either side of a named jump pb_root_free looks (relative): well
 /// above the rounding of where the jump is computed.
 #define PB_JUMP_REL (PB_R(1024.0) * PB_ROOT_ULP)
+
 
 /// Newton steps of pb_root(): from a bracket on which f is smooth, enough
 /// for the resolution of the type (quadratic convergence).

@@ -82,9 +82,6 @@ int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_re
 pb_real_t pb_seg_fast_excess(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
                              pb_real_t s_deg, pb_real_t dur_s);
 
-/// Most speeds pb_seg_excess_jumps() gives.
-#define PB_SEG_JUMPS 4
-
 /// Where pb_seg_fast_excess() jumps as a function of one end speed u, the
 /// other end speed w and the duration fixed: u = w -+ X where the shortest
 /// transition between them starts to fit in dur_s (below it the fit is
