@@ -112,11 +112,13 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
         const pb_real_t e_u = v4_excess(&x, u); /* > 0: V4 fails at u */
         const pb_real_t e_0 = (e_u > PB_R(0.0)) ? v4_excess(&x, PB_R(0.0)) : PB_R(1.0);
         if (!(e_0 > PB_R(0.0))) {
-            /* The jumps first: where V4 binds its root is often at one
-             * (the worst pushes of the bench); on the paper case this costs
-             * about 180 instructions a push (docs/algorithm.md 2). */
-            const pb_real_t root = pb_root_free_from(v4_excess, v4_jumps, 0, &x, PB_R(0.0), e_0, u,
-                                                     e_u, PB_R(0.25) * PB_REPLAY_TOL);
+            /* With a jerk limit the jumps first (the root is often at one:
+             * the worst pushes of the bench); without, false position mostly
+             * converges, and the jumps only after 8 steps that have not
+             * (docs/algorithm.md 2). */
+            const int after = (law->jerk_k_s2 > PB_R(0.0)) ? 0 : 8;
+            const pb_real_t root = pb_root_free_from(v4_excess, v4_jumps, after, &x, PB_R(0.0), e_0,
+                                                     u, e_u, PB_R(0.25) * PB_REPLAY_TOL);
             u = pb_bisect_replay_lo(v4_holds, &x, PB_R(0.0), u, VIA_STEPS, root);
         }
     }
