@@ -56,30 +56,43 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
     return lo;
 }
 
-/// The fallback bisections of pb_root and pb_root_free as predicates of
-/// pb_bisect_keep_lo: "f(mid) <= target" and "f(mid) <= 0".
-typedef struct {
-    pb_slope_fn f;
-    const void *ctx;
-    pb_real_t target;
-} slope_below_t;
-
-static int slope_below(const void *ctx, pb_real_t x)
+/// The fallback bisections of pb_root and pb_root_free, on "f(mid) <=
+/// target": written out rather than through pb_bisect_keep_lo and an
+/// adaptor predicate, so that the stack check (tools/stack-stm32f4.py,
+/// which follows function pointers by the addresses a caller takes) sees
+/// no call of a predicate from itself. It stops as pb_bisect_keep_lo does
+/// once mid is an end of the bracket.
+/// (fs != NULL: fs(mid) <= target; else fv(mid) <= 0.) Always inlined, so
+/// that its calls through fs / fv are its callers' own, as the stack check
+/// follows them (by the addresses the caller's caller takes).
+#if defined(__GNUC__)
+#define BISECT_INLINE static inline __attribute__((always_inline))
+#else
+#define BISECT_INLINE static inline
+#endif
+BISECT_INLINE pb_real_t bisect_rest(pb_slope_fn fs, pb_value_fn fv, const void *ctx, pb_real_t target,
+                             pb_real_t lo, pb_real_t hi)
 {
-    const slope_below_t *b = (const slope_below_t *)ctx;
-    pb_real_t slope;
-    return b->f(b->ctx, x, &slope) <= b->target;
-}
-
-typedef struct {
-    pb_value_fn f;
-    const void *ctx;
-} value_below_t;
-
-static int value_below(const void *ctx, pb_real_t x)
-{
-    const value_below_t *b = (const value_below_t *)ctx;
-    return b->f(b->ctx, x) <= PB_R(0.0);
+    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        const int end = (mid == lo || mid == hi);
+        pb_real_t slope;
+        int below;
+        if (fs != NULL) {
+            below = fs(ctx, mid, &slope) <= target;
+        } else {
+            below = (fv != NULL) && fv(ctx, mid) <= PB_R(0.0);
+        }
+        if (below) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if (end) {
+            break;
+        }
+    }
+    return lo;
 }
 
 pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo, pb_real_t hi,
@@ -158,8 +171,7 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
     /* No convergence (f jumps over the target at a kink, or Newton kept
      * overshooting out of the bracket): the bisection's own steps on what
      * is left of the bracket, keeping the side where f <= target. */
-    const slope_below_t b = {f, ctx, target};
-    return pb_bisect_keep_lo(slope_below, &b, lo, hi, PB_BISECT_STEPS);
+    return bisect_rest(f, NULL, ctx, target, lo, hi);
 }
 
 /// pb_root_free's look at the named jumps inside [*lo, *hi]: f either side
@@ -188,8 +200,7 @@ static int narrow_at_jumps(pb_value_fn f, pb_jumps_fn where, const void *ctx, pb
             *f_lo = f_z;
             continue;
         }
-        const value_below_t b = {f, ctx};
-        *root = pb_bisect_keep_lo(value_below, &b, a, z, PB_BISECT_STEPS);
+        *root = bisect_rest(NULL, f, ctx, PB_R(0.0), a, z);
         return 1;
     }
     return 0;
@@ -211,7 +222,6 @@ pb_real_t pb_root_free_from(pb_value_fn f, pb_jumps_fn jumps, int jump_after, co
     if (f_hi <= PB_R(0.0)) {
         return hi;
     }
-    const value_below_t b = {f, ctx};
     /* Which end the last step moved; an end kept twice in a row has its
      * value scaled (Anderson-Bjorck), so that false position does not stall. */
     int side = 0;
@@ -251,5 +261,5 @@ pb_real_t pb_root_free_from(pb_value_fn f, pb_jumps_fn jumps, int jump_after, co
             side = 1;
         }
     }
-    return pb_bisect_keep_lo(value_below, &b, lo, hi, PB_BISECT_STEPS);
+    return bisect_rest(NULL, f, ctx, PB_R(0.0), lo, hi);
 }

@@ -42,8 +42,8 @@
 /// one pb_tick() / pb_push() call took (tests/bench/bench_core.c). Measured
 /// (callgrind, host double build, 100 random cases of the property suite):
 /// mean pb_tick 292, the largest that plans nothing 6,105 (a segment start),
-/// the largest that plans (R5) 14,093; mean pb_push 9,225, the largest
-/// 59,197 (V4 and R4's end-speed searches of jerk-limited joints).
+/// the largest that plans (R5) 14,093; mean pb_push 9,224, the largest
+/// 59,567 (V4 and R4's end-speed searches of jerk-limited joints).
 /// Every search is bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps,
 /// PB_BISECT_STEPS fallback; R4 at most 64 attempts).
 #ifndef PARABLEND_PLANNER_H
