@@ -1,16 +1,26 @@
 /// Fixed-step bisection (bisect.h).
 #include "parablend/bisect.h"
 
+/// One halving of [*lo, *hi] on pred(mid) (true: lo = mid). Returns 0 once
+/// mid is an end of the bracket (it is a few ulps wide): every later step
+/// would evaluate pred at that same point and leave the bracket as it is,
+/// so stopping there changes no result, only the work.
+static int halve(pb_pred_fn pred, const void *ctx, pb_real_t *lo, pb_real_t *hi, int keep_lo)
+{
+    const pb_real_t mid = PB_R(0.5) * (*lo + *hi);
+    const int moved_end = (mid == *lo || mid == *hi);
+    if ((pred(ctx, mid) != 0) == (keep_lo != 0)) {
+        *lo = mid;
+    } else {
+        *hi = mid;
+    }
+    return !moved_end;
+}
+
 pb_real_t pb_bisect_keep_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                             int steps)
 {
-    for (int i = 0; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (pred(ctx, mid)) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    for (int i = 0; i < steps && halve(pred, ctx, &lo, &hi, 1); i++) {
     }
     return lo;
 }
@@ -18,13 +28,7 @@ pb_real_t pb_bisect_keep_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_r
 pb_real_t pb_bisect_keep_hi(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                             int steps)
 {
-    for (int i = 0; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (pred(ctx, mid)) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
+    for (int i = 0; i < steps && halve(pred, ctx, &lo, &hi, 0); i++) {
     }
     return hi;
 }
@@ -47,6 +51,45 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
             lo = mid;
         } else {
             hi = mid;
+        }
+    }
+    return lo;
+}
+
+/// The fallback bisections of pb_root and pb_root_free, on "f(mid) <=
+/// target": written out rather than through pb_bisect_keep_lo and an
+/// adaptor predicate, so that the stack check (tools/stack-stm32f4.py,
+/// which follows function pointers by the addresses a caller takes) sees
+/// no call of a predicate from itself. It stops as pb_bisect_keep_lo does
+/// once mid is an end of the bracket.
+/// (fs != NULL: fs(mid) <= target; else fv(mid) <= 0.) Always inlined, so
+/// that its calls through fs / fv are its callers' own, as the stack check
+/// follows them (by the addresses the caller's caller takes).
+#if defined(__GNUC__)
+#define BISECT_INLINE static inline __attribute__((always_inline))
+#else
+#define BISECT_INLINE static inline
+#endif
+BISECT_INLINE pb_real_t bisect_rest(pb_slope_fn fs, pb_value_fn fv, const void *ctx, pb_real_t target,
+                             pb_real_t lo, pb_real_t hi)
+{
+    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        const int end = (mid == lo || mid == hi);
+        pb_real_t slope;
+        int below;
+        if (fs != NULL) {
+            below = fs(ctx, mid, &slope) <= target;
+        } else {
+            below = (fv != NULL) && fv(ctx, mid) <= PB_R(0.0);
+        }
+        if (below) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if (end) {
+            break;
         }
     }
     return lo;
@@ -128,39 +171,50 @@ pb_real_t pb_root(pb_slope_fn f, const void *ctx, pb_real_t target, pb_real_t lo
     /* No convergence (f jumps over the target at a kink, or Newton kept
      * overshooting out of the bracket): the bisection's own steps on what
      * is left of the bracket, keeping the side where f <= target. */
-    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (f(ctx, mid, &slope) <= target) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
+    return bisect_rest(f, NULL, ctx, target, lo, hi);
 }
 
-/// Bisection steps on [lo, hi] for "f(mid) <= 0" (pb_root_free's fallback).
-static pb_real_t bisect_rest(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi)
+/// pb_root_free's look at the named jumps inside [*lo, *hi]: f either side
+/// of each narrows the bracket; 1 and *root (the bisection's boundary, from
+/// a few ulps) if f crosses 0 between the two sides of one.
+static int narrow_at_jumps(pb_value_fn f, pb_jumps_fn where, const void *ctx, pb_real_t *lo,
+                           pb_real_t *f_lo, pb_real_t *hi, pb_real_t *f_hi, pb_real_t *root)
 {
-    for (int i = 0; i < PB_BISECT_STEPS && hi > lo; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (f(ctx, mid) <= PB_R(0.0)) {
-            lo = mid;
-        } else {
-            hi = mid;
+    pb_real_t jumps[PB_JUMPS_MAX];
+    const int n_jumps = (where != NULL) ? where(ctx, jumps) : 0;
+    for (int i = 0; i < n_jumps; i++) {
+        const pb_real_t d = PB_JUMP_REL * PB_FABS(jumps[i]);
+        const pb_real_t a = jumps[i] - d, z = jumps[i] + d;
+        if (!(a > *lo && z < *hi)) {
+            continue;
         }
+        const pb_real_t f_a = f(ctx, a);
+        if (f_a > PB_R(0.0)) {
+            *hi = a;
+            *f_hi = f_a;
+            continue;
+        }
+        const pb_real_t f_z = f(ctx, z);
+        if (f_z <= PB_R(0.0)) {
+            *lo = z;
+            *f_lo = f_z;
+            continue;
+        }
+        *root = bisect_rest(NULL, f, ctx, PB_R(0.0), a, z);
+        return 1;
     }
-    return lo;
+    return 0;
 }
 
-pb_real_t pb_root_free(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t hi,
-                       pb_real_t rel_tol)
+pb_real_t pb_root_free(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                       pb_real_t lo, pb_real_t hi, pb_real_t rel_tol)
 {
-    return pb_root_free_from(f, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol);
+    return pb_root_free_from(f, jumps, jump_after, ctx, lo, f(ctx, lo), hi, f(ctx, hi), rel_tol);
 }
 
-pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_real_t f_lo,
-                            pb_real_t hi, pb_real_t f_hi, pb_real_t rel_tol)
+pb_real_t pb_root_free_from(pb_value_fn f, pb_jumps_fn jumps, int jump_after, const void *ctx,
+                            pb_real_t lo, pb_real_t f_lo, pb_real_t hi, pb_real_t f_hi,
+                            pb_real_t rel_tol)
 {
     if (!(f_lo <= PB_R(0.0))) {
         return lo;
@@ -174,6 +228,15 @@ pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_rea
     for (int i = 0; i < PB_ROOT_STEPS; i++) {
         if (f_lo == PB_R(0.0) || hi - lo <= rel_tol * (PB_FABS(lo) + PB_FABS(hi))) {
             return lo; /* at the root, or converged to rounding */
+        }
+        if (i == jump_after) {
+            /* Not converged yet: a named jump still inside the bracket may
+             * be where f crosses 0 (false position stalls there). */
+            pb_real_t root;
+            if (narrow_at_jumps(f, jumps, ctx, &lo, &f_lo, &hi, &f_hi, &root)) {
+                return root;
+            }
+            side = 0;
         }
         pb_real_t x = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
         if (!(x > lo && x < hi)) {
@@ -198,5 +261,5 @@ pb_real_t pb_root_free_from(pb_value_fn f, const void *ctx, pb_real_t lo, pb_rea
             side = 1;
         }
     }
-    return bisect_rest(f, ctx, lo, hi);
+    return bisect_rest(NULL, f, ctx, PB_R(0.0), lo, hi);
 }
