@@ -12,7 +12,8 @@
 #                       arithmetic (bit timing, tick), the image's vector
 #                       table, startup and sections (tools/check-stm32f4-image.sh),
 #                       its worst-case stack from GCC's call graphs against the
-#                       linker script's reserve (tools/stack-stm32f4.py)
+#                       linker script's reserve, and that the tick (TIM2)
+#                       reaches no planning and no RX (tools/stack-stm32f4.py)
 # STM32F4_CAN_BASE=0x.. sets the CAN base the image boots with (0x100).
 
 STM32F4_DIR      := $(BUILD)/stm32f4
@@ -63,6 +64,11 @@ STM32F4_STACK_OBJS := $(patsubst firmware/%.c,$(STM32F4_DIR)/stack/%.o,$(STM32F4
 
 $(eval $(call compile_rule,$(STM32F4_DIR)/stack,firmware,$$(ARM_PREFIX)gcc,$$(STM32F4_FLAGS) -fstack-usage -fcallgraph-info=su,-Ifirmware/ports/stm32f4,check-cross-cortex-m4f))
 
+# Issue 13: the tick context never plans and never polls. Checked on
+# the image's call graph (every path from TIM2_IRQHandler, through the
+# port's function pointers too).
+STM32F4_TICK_FORBIDS := plan_slot,pb_service,pb_push,pb_end_stream,pb_stop,pb_quick_stop,pb_app_poll,pb_seg_fit,pb_seg_min_time
+
 .PHONY: stm32f4 stm32f4-image check-stm32f4
 stm32f4-image: $(STM32F4_IMAGE)
 
@@ -72,4 +78,5 @@ stm32f4: stm32f4-image
 check-stm32f4: $(STM32F4_IMAGE) $(STM32F4_TEST) $(STM32F4_STACK_OBJS)
 	@bash tools/run-unit.sh stm32f4 $(STM32F4_TEST_DIR) test_stm32f4_calc
 	bash tools/check-stm32f4-image.sh $(STM32F4_IMAGE)
-	python3 tools/stack-stm32f4.py --limit $(STM32F4_STACK_SIZE) $(STM32F4_STACK_OBJS)
+	python3 tools/stack-stm32f4.py --limit $(STM32F4_STACK_SIZE) \
+	    --tick-forbids $(STM32F4_TICK_FORBIDS) $(STM32F4_STACK_OBJS)

@@ -18,8 +18,9 @@ table), and the port's functions that the app calls through pb_port_t
 
 The stack holds, at worst: the main context (Reset_Handler -> main), an
 exception frame with FP state (26 words + alignment: 108 bytes), the
-deepest app-priority handler (TIM2, PendSV), another frame, the deepest
-CAN-priority handler, one more frame for a fault, and the allowance. The
+deepest planning handler (PendSV, the lowest priority), another frame, the
+deepest CAN-priority handler, another frame, the tick (TIM2, the highest),
+one more frame for a fault, and the allowance. The
 check fails if that exceeds --limit (the linker script's PB_STACK_SIZE), if
 any frame is dynamic or unbounded, or if there is recursion.
 """
@@ -41,6 +42,9 @@ def main():
     ap.add_argument("--readelf", default="arm-none-eabi-readelf")
     ap.add_argument("--port-functions", default="stm_send,stm_recv,pb_stm_now_us")
     ap.add_argument("--extern-allowance", type=int, default=256)
+    ap.add_argument("--tick-forbids", default="",
+                    help="comma-separated functions TIM2_IRQHandler must not reach "
+                         "(issue 13: the tick never plans)")
     ap.add_argument("files", nargs="+")
     a = ap.parse_args()
 
@@ -120,10 +124,37 @@ def main():
             return 0, []
         return deepest(ts[0], (), frozenset())
 
+    def reach(name):
+        """Every function name reachable from entry point name (as deepest)."""
+        seen, todo = set(), [(t, frozenset()) for t in by_name.get(name, [])[:1]]
+        while todo:
+            t, avail = todo.pop()
+            if t in seen:
+                continue
+            seen.add(t)
+            own = frozenset(taken_by.get(short(t), ()))
+            for c in edges.get(t, ()):
+                for r in resolve(c, avail | own):
+                    todo.append((r, own))
+        return {short(t) for t in seen}
+
+    if a.tick_forbids:
+        got = reach("TIM2_IRQHandler")
+        want = [n for n in a.tick_forbids.split(",") if n]
+        bad = sorted(g for g in got for n in want if g == n or g.startswith(n + "."))
+        if bad:
+            problems.append("the tick (TIM2_IRQHandler) reaches " + ", ".join(bad))
+        else:
+            print(f"stack: the tick (TIM2_IRQHandler, {len(got)} functions) reaches none of "
+                  + ", ".join(want))
+
     print("stack: called through pointers: " + " ".join(sorted(
         n for n in global_taken.union(*taken_by.values()) if n in by_name)))
-    groups = [("main context", ["Reset_Handler"]), ("app priority", ["TIM2_IRQHandler", "PendSV_Handler"]),
-              ("CAN priority", ["CAN1_RX0_IRQHandler", "CAN1_SCE_IRQHandler"])]
+    # Issue 13: PendSV (planning) is the lowest priority, the CAN handlers
+    # preempt it, TIM2 (the tick) preempts them all: each level nests.
+    groups = [("main context", ["Reset_Handler"]), ("planning", ["PendSV_Handler"]),
+              ("CAN priority", ["CAN1_RX0_IRQHandler", "CAN1_SCE_IRQHandler"]),
+              ("tick priority", ["TIM2_IRQHandler"])]
     total = 0
     for i, (label, names) in enumerate(groups):
         d, ch = max((root(n) for n in names), key=lambda x: x[0])
@@ -132,7 +163,7 @@ def main():
         total += d
         print(f"stack: {label:13s} {d:5d} B  {' -> '.join(short(c) for c in ch)}")
     total += FRAME + a.extern_allowance
-    print(f"stack: worst case {total} B (3 exception frames of {FRAME} B with FP state, "
+    print(f"stack: worst case {total} B ({len(groups)} exception frames of {FRAME} B with FP state, "
           f"{a.extern_allowance} B for library code) of {a.limit} B reserved")
     for p in sorted(set(problems)):
         print("stack: FAIL:", p)

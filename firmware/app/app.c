@@ -1,7 +1,7 @@
 /// parablend application layer: see parablend/app.h and docs/protocol.md.
-/// This file: boot (pb_app_init), the port's timer entry point
-/// (pb_app_on_timer) and the accessors a port reads the device through (the
-/// other files: app_internal.h).
+/// This file: boot (pb_app_init), the planning step (pb_app_plan) and the
+/// accessors a port reads the device through (the other files:
+/// app_internal.h).
 #include "app_internal.h"
 
 #if PB_JOINTS == PB_PROTO_JOINTS
@@ -35,21 +35,14 @@ int pb_app_init(pb_app_t *app, const pb_port_t *port, uint32_t base)
     return PB_OK;
 }
 
-/* The port's timer loop, once: the poll (app_rx.c), then the clock
- * (app_tick.c). */
-int pb_app_on_timer(pb_app_t *app, uint32_t expirations, uint32_t latency_us)
+int pb_app_plan(pb_app_t *app)
 {
-    const int n = pb_app_poll(app);
-    if (n < 0 || expirations == 0u) {
-        return n < 0 ? n : PB_OK;
+    if (app == NULL) {
+        return PB_ERR_ARG;
     }
-    /* After the poll, so the wake-up that START arrives in already counts:
-     * its ticks are the stream's first (C11). */
-    pb_app_timing(app, expirations - 1u, latency_us);
-    for (uint32_t i = 0; i < expirations; i++) {
-        (void)pb_app_tick(app); /* cannot fail: app is not NULL */
-    }
-    return PB_OK;
+    /* Only while a stream is open: its error is the tick's to report
+     * (PLANNER_ERROR when the segment is due, planner.h T4). */
+    return pb_service(&app->pl);
 }
 
 /* The accessors of app.h: what a port may read of the private pb_app_t. */

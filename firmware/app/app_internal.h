@@ -40,10 +40,29 @@ static inline int pb_appi_moving(const pb_app_t *a)
     return a->state == ST_RUNNING || a->state == ST_STOPPING;
 }
 
+/* The two contexts (app.h C17): the planning context holds off the tick
+ * around its work on the app's state, and lets it in around planner calls. */
+static inline void pb_appi_lock(pb_app_t *a)
+{
+    if (a->port.tick_lock != NULL) {
+        a->port.tick_lock(a->port.ctx);
+    }
+}
+
+static inline void pb_appi_unlock(pb_app_t *a)
+{
+    if (a->port.tick_unlock != NULL) {
+        a->port.tick_unlock(a->port.ctx);
+    }
+}
+
 /* ---- app_tick.c: motion ------------------------------------------------- */
 
 /// One motion tick: pb_tick, the 4 SETPOINT frames, Seq bookkeeping.
 void pb_appi_motion_tick(pb_app_t *a);
+/// A SYNC's motion tick (lockstep, in pb_app_poll): pb_service, then
+/// pb_appi_motion_tick (C17).
+void pb_appi_sync_tick(pb_app_t *a);
 /// One tick of the clock of the periodic frames (C1).
 void pb_appi_clock_tick(pb_app_t *a);
 

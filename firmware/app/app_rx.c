@@ -105,7 +105,7 @@ static void on_sync(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
     } else if (a->sp_pending > 0u) {
         pb_appi_reject(a, id, R_(BUSY), 0u, 0u, 0u);
     } else {
-        pb_appi_motion_tick(a);
+        pb_appi_sync_tick(a); /* planning context: plans, then ticks (C17) */
         pb_appi_clock_tick(a);
     }
 }
@@ -133,11 +133,16 @@ int pb_app_poll(pb_app_t *app)
         return PB_ERR_ARG;
     }
     int n = 0;
-    /* Bounded: at most 4 * PB_RING_CAP * 3 frames per call keeps the caller's loop live. */
+    /* Bounded: at most 4 * PB_RING_CAP * 3 frames per call keeps the caller's
+     * loop live. The planning context (app.h C17): the tick is held off one
+     * frame at a time, and let in around every planner call. */
+    pb_appi_lock(app);
     for (int i = 0; i < 4 * PB_RING_CAP * 3; i++) {
         uint32_t id = 0u;
         uint8_t d[8] = {0};
         uint8_t len = 0u;
+        pb_appi_unlock(app); /* the tick's window between two frames */
+        pb_appi_lock(app);
         pb_appi_flush_setpoints(app);
         const int rc = app->port.can_recv(app->port.ctx, &id, d, &len);
         if (rc == 0) {
@@ -158,6 +163,8 @@ int pb_app_poll(pb_app_t *app)
     }
     pb_appi_check_heartbeat(app);
     pb_appi_flush(app);
+    pb_appi_unlock(app);
+    (void)pb_app_plan(app); /* the next segment, before the running one ends */
     return n;
 }
 

@@ -114,7 +114,9 @@ uint8_t pb_appi_ev_end_stream(pb_app_t *a, int *planner_rc)
     if (!((a->state == ST_READY || a->state == ST_RUNNING) && !a->eos)) {
         return R_(BAD_STATE);
     }
+    pb_appi_unlock(a); /* planning: lock-free with the tick (C17) */
     *planner_rc = pb_end_stream(&a->pl);
+    pb_appi_lock(a);
     if (*planner_rc != PB_OK) {
         return R_(PLANNER_ERROR);
     }
@@ -131,11 +133,13 @@ int pb_appi_ev_stop(pb_app_t *a)
     } else if (a->state == ST_RUNNING) {
         /* C8: rest on a waypoint as soon as the plan allows (pb_stop);
          * should that fail, on the last one accepted. */
+        pb_appi_unlock(a); /* planning: lock-free with the tick (C17) */
         if (pb_stop(&a->pl) == PB_OK) {
             dropped = 1;
         } else if (!a->eos) {
             (void)pb_end_stream(&a->pl);
         }
+        pb_appi_lock(a);
         a->eos = 1u;
         set_state(a, ST_STOPPING);
     }
@@ -211,7 +215,9 @@ void pb_appi_check_heartbeat(pb_app_t *a)
          * the code meanwhile): a lost host must not make the arm jump. */
         if (pb_appi_moving(a)) {
             if (!a->eos) {
+                pb_appi_unlock(a); /* planning: lock-free with the tick (C17) */
                 (void)pb_end_stream(&a->pl);
+                pb_appi_lock(a);
                 a->eos = 1u;
             }
             fault_at_rest(a, PARABLEND_CAN_STATUS_FAULT_CODE_HEARTBEAT_TIMEOUT_CHOICE);

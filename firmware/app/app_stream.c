@@ -64,7 +64,9 @@ void pb_appi_on_waypoint(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len
         pb_appi_reject(a, id, R_(NO_FREE_SLOT), sel, w.seq, 0u);
         return;
     }
+    pb_appi_unlock(a); /* planning: lock-free with the tick (C17) */
     const int rp = pb_push(&a->pl, &wp);
+    pb_appi_lock(a);
     if (rp == PB_ERR_RANGE) {
         pb_appi_reject(a, id, R_(SEGMENT_TOO_LONG), sel, w.seq, 0u);
         return;

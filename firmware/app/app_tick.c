@@ -1,7 +1,8 @@
-/// parablend application layer, the clock: pb_app_tick (app.h C1), motion
-/// ticks, the periods of STATUS/PROGRESS/TIMING, the timer statistics
-/// (pb_app_timing). What a tick's result does
-/// to the state is app_state.c's (pb_appi_ev_tick_result).
+/// parablend application layer, the clock: the tick context (app.h C1,
+/// C17: pb_app_on_timer, pb_app_tick), motion ticks, the periods of
+/// STATUS/PROGRESS/TIMING, the timer statistics (pb_app_timing); and
+/// pb_app_step, the same tick for a caller with one context. What a tick's
+/// result does to the state is app_state.c's (pb_appi_ev_tick_result).
 #include "app_internal.h"
 
 #if PB_JOINTS == PB_PROTO_JOINTS
@@ -47,6 +48,16 @@ void pb_appi_motion_tick(pb_app_t *a)
     }
 }
 
+void pb_appi_sync_tick(pb_app_t *a)
+{
+    /* A SYNC's tick runs in the planning context (pb_app_poll, C17), so the
+     * segment it may start is planned first, as pb_app_step does. */
+    pb_appi_unlock(a);
+    (void)pb_service(&a->pl);
+    pb_appi_lock(a);
+    pb_appi_motion_tick(a);
+}
+
 /* Periodic STATUS (and PROGRESS while moving) on the clock of C1. */
 void pb_appi_clock_tick(pb_app_t *a)
 {
@@ -64,7 +75,9 @@ int pb_app_tick(pb_app_t *app)
     if (app == NULL) {
         return PB_ERR_ARG;
     }
-    pb_appi_check_heartbeat(app);
+    /* The tick context (C17): no planning, no frames read, no heartbeat
+     * (that is pb_app_poll's); the motion tick only selects and evaluates
+     * what the planning side prepared (planner.h T1). */
     if (!pb_appi_sync_ticks(app)) { /* C1: not a lockstep stream */
         if (pb_appi_moving(app)) {
             pb_appi_motion_tick(app);
@@ -72,6 +85,31 @@ int pb_app_tick(pb_app_t *app)
         pb_appi_clock_tick(app);
     }
     pb_appi_flush(app);
+    return PB_OK;
+}
+
+int pb_app_step(pb_app_t *app)
+{
+    if (app == NULL) {
+        return PB_ERR_ARG;
+    }
+    pb_appi_check_heartbeat(app);
+    (void)pb_app_plan(app);
+    return pb_app_tick(app);
+}
+
+int pb_app_on_timer(pb_app_t *app, uint32_t expirations, uint32_t latency_us)
+{
+    if (app == NULL) {
+        return PB_ERR_ARG;
+    }
+    if (expirations == 0u) {
+        return PB_OK;
+    }
+    pb_app_timing(app, expirations - 1u, latency_us);
+    for (uint32_t i = 0; i < expirations; i++) {
+        (void)pb_app_tick(app); /* cannot fail: app is not NULL */
+    }
     return PB_OK;
 }
 

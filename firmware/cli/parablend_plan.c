@@ -111,7 +111,7 @@ static const char *err_name(int rc)
 static int tick_out(pb_planner_t *p, out_file_t *out, int *status)
 {
     pb_setpoint_t sp;
-    const int rc = pb_tick(p, &sp);
+    const int rc = pb_step(p, &sp);
     if (rc < 0) {
         cli_fail("planner: %s", err_name(rc));
         return -1;

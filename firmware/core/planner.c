@@ -76,27 +76,38 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
                           p->dt_s, cfg->min_ramp_ticks);
         p->plan_q_deg[j] = q0_deg[j];
         p->plan_v_deg_s[j] = PB_R(0.0);
+        p->norm_v_deg_s[j] = PB_R(0.0);
         p->pos_deg[j] = q0_deg[j];
         p->vel_deg_s[j] = PB_R(0.0);
         p->acc_deg_s2[j] = PB_R(0.0);
     }
-    p->head = 0u;
-    p->count = 0u;
-    p->planned = 0u;
+    /* The one reset of the stream state of both sides (the quick stop used
+     * to repeat part of it: duplicate D3): all of it is pb_init's now. */
+    pb_ho_init(&p->ho);
+    p->wp_n = 0u;
+    p->pushed = 0u;
+    p->ended = 0u;
+    p->nx = 0u;
+    p->stop_wait = 0u;
+    p->qs_want = 0u;
+    p->stopped = 0u;
+    p->plans_total = 0u;
     p->tick = 0u;
     p->seg_tick = 0u;
-    p->active = 0u;
-    p->ended = 0u;
-    p->braking = 0u;
     p->brake_tick = 0u;
-    p->plans_total = 0u;
-    p->plans_last_tick = 0u;
+    p->stop_n = 0u;
+    p->active = 0u;
+    p->braking = 0u;
+    p->stopping = 0u;
+    p->stop_rest = 0u;
     return PB_OK;
 }
 
+/// Slot i from the next segment's waypoint (planning context): plan_slot(p,
+/// 0, .) plans the next segment, slots 1 .. wp_n - nx - 1 are its lookahead.
 static pb_slot_t *slot_at(pb_planner_t *p, uint32_t i)
 {
-    return &p->ring[(p->head + i) % (uint32_t)PB_RING_CAP];
+    return &p->ring[(p->nx + i) % (uint32_t)PB_RING_CAP];
 }
 
 /// Target cruise speed of a segment for joint j: the waypoint's speed, never above vmax.
@@ -221,7 +232,8 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
     return found ? PB_FIT_OK : PB_FIT_TOO_SLOW;
 }
 
-/// Plans the segment ending on slot i (R1-R4). Commits nothing on error.
+/// Plans the segment ending on slot i (R1-R4) from plan_q/plan_v into
+/// p->out. Commits nothing on error.
 static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
 {
     pb_slot_t *sl = slot_at(p, i);
@@ -293,31 +305,116 @@ static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
         return PB_ERR_INTERNAL;
     }
 
-    sl->n_ticks = (uint32_t)n;
+    p->out.n_ticks = (uint32_t)n;
     p->plans_total++; /* statistics (planner.h): every committed plan */
     for (int j = 0; j < PB_JOINTS; j++) {
-        pb_seg_pack(&seg[j], &sl->seg[j]);
-        p->plan_q_deg[j] = sl->q_deg[j];
-        p->plan_v_deg_s[j] = sg[j] * seg[j].ue_deg_s;
+        pb_seg_pack(&seg[j], &p->out.seg[j]);
+        p->out.v_end_deg_s[j] = sg[j] * seg[j].ue_deg_s;
     }
     return PB_OK;
 }
 
-/// Plans every segment whose lookahead is known (R1).
-static int plan_ahead(pb_planner_t *p)
+/* ---- Planning context (planner.h T2, T3) ---- */
+
+static int post_brakes(pb_planner_t *p);
+
+/// Takes note of what the tick did (handoff.h H3, H4): a segment started
+/// (the next one is now one further, and starts where the variant the
+/// tick took ends), a stop answered (the waypoints it keeps).
+static void reconcile(pb_planner_t *p)
 {
-    while (p->planned < p->count) {
-        const int have_next = (p->planned + 1u) < p->count;
-        if (!have_next && !p->ended) {
-            break;
+    pb_handoff_t *h = &p->ho;
+    const uint32_t started = h->started;
+    PB_BARRIER();
+    if (started != p->nx) { /* the tick started segment nx: started == nx + 1 */
+        const int normal = pb_ho_has(h, PB_HO_NORMAL, p->nx) &&
+                           h->run_buf == h->var_buf[PB_HO_NORMAL];
+        const pb_slot_t *sl = slot_at(p, 0u);
+        for (int j = 0; j < PB_JOINTS; j++) {
+            p->plan_q_deg[j] = sl->q_deg[j];
+            p->plan_v_deg_s[j] = normal ? p->norm_v_deg_s[j] : PB_R(0.0);
         }
-        const int rc = plan_slot(p, p->planned, have_next);
-        if (rc != PB_OK) {
-            return rc;
-        }
-        p->planned++;
+        p->nx = started;
     }
-    return PB_OK;
+    if (p->stop_wait && h->stop_ack == h->stop_req) {
+        PB_BARRIER();
+        p->wp_n = h->stop_n; /* what the tick decided (pb_stop predicted it) */
+        p->pushed = p->wp_n;
+        p->stop_wait = 0u;
+    }
+}
+
+/// Prepares the segment just planned (p->out) as variant v of the next
+/// segment: each joint's profile back from its compact form, signed by its
+/// direction, its first piece prepared (piece.h), then published (H2).
+static void prepare(pb_planner_t *p, int v)
+{
+    pb_prep_t *b = pb_ho_claim(&p->ho, v);
+    const pb_slot_t *sl = slot_at(p, 0u);
+    const pb_real_t dur = (pb_real_t)p->out.n_ticks * p->dt_s; /* as plan_slot fit it */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        pb_seg_t seg;
+        pb_seg_unpack(&p->law[j], &p->out.seg[j], sign_of(sl->q_deg[j] - p->plan_q_deg[j]), dur,
+                      &seg);
+        pb_run_start(&b->run[j], &seg, p->plan_q_deg[j], p->cfg.ratio, p->dt_s);
+        b->q_end_deg[j] = sl->q_deg[j];
+        if (v == PB_HO_NORMAL) {
+            p->norm_v_deg_s[j] = p->out.v_end_deg_s[j];
+        }
+    }
+    b->n_ticks = p->out.n_ticks;
+    b->tag = sl->tag;
+    pb_ho_publish(&p->ho, v, p->nx, PB_OK);
+}
+
+/// The next segment's to-rest variant (R5), if its waypoint is there and it
+/// is not yet published; a failure is published too (the tick that needs
+/// it returns it, as the starved plan in the tick did). Its result.
+static int plan_rest(pb_planner_t *p)
+{
+    pb_handoff_t *h = &p->ho;
+    if (p->wp_n == p->nx || pb_ho_has(h, PB_HO_REST, p->nx)) {
+        return p->wp_n == p->nx ? PB_OK : (int)h->var_rc[PB_HO_REST];
+    }
+    const int rc = plan_slot(p, 0u, 0);
+    if (rc == PB_OK) {
+        prepare(p, PB_HO_REST);
+    } else {
+        pb_ho_publish(h, PB_HO_REST, p->nx, rc);
+    }
+    return rc;
+}
+
+/// The next segment's variants (T2): to rest, then with its lookahead when
+/// that is known (the last segment of an ended stream: the same plan).
+/// The lookahead plan's failure is returned and not published: the caller
+/// decides (pb_push and pb_end_stream refuse, pb_service publishes it).
+static int plan_next(pb_planner_t *p)
+{
+    pb_handoff_t *h = &p->ho;
+    /* After a quick stop nothing is planned again (until pb_init); a stop
+     * keeps nx at least (wp_n >= nx). */
+    if (p->qs_want || p->ho.qs_req != 0u || (int32_t)(p->wp_n - p->nx) <= 0) {
+        return PB_OK;
+    }
+    const int rr = plan_rest(p);
+    if (pb_ho_has(h, PB_HO_NORMAL, p->nx)) {
+        return (int)h->var_rc[PB_HO_NORMAL]; /* a failure stays (pb_service) */
+    }
+    if (p->wp_n - p->nx > 1u) {
+        const int rc = plan_slot(p, 0u, 1);
+        if (rc == PB_OK) {
+            prepare(p, PB_HO_NORMAL);
+        }
+        return rc;
+    }
+    if (p->ended && rr == PB_OK) {
+        for (int j = 0; j < PB_JOINTS; j++) {
+            p->norm_v_deg_s[j] = PB_R(0.0); /* the last segment ends at rest */
+        }
+        pb_ho_alias(h, PB_HO_NORMAL, PB_HO_REST, p->nx);
+    }
+    return p->ended ? rr : PB_OK;
 }
 
 int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
@@ -328,7 +425,7 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
     if (p->ended) {
         return PB_ERR_STATE;
     }
-    if (p->count >= (uint32_t)PB_RING_CAP) {
+    if (p->wp_n - p->ho.done >= (uint32_t)PB_RING_CAP) {
         return PB_ERR_FULL;
     }
     for (int j = 0; j < PB_JOINTS; j++) {
@@ -339,18 +436,21 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
     if (!finite_real(wp->speed_deg_s) || wp->speed_deg_s < PB_R(0.0)) {
         return PB_ERR_ARG;
     }
-    pb_slot_t *sl = slot_at(p, p->count);
+    reconcile(p);
+    pb_slot_t *sl = &p->ring[p->wp_n % (uint32_t)PB_RING_CAP];
     for (int j = 0; j < PB_JOINTS; j++) {
         sl->q_deg[j] = wp->q_deg[j];
     }
     sl->speed_deg_s = wp->speed_deg_s;
     sl->tag = wp->tag;
-    p->count++;
-    const int rc = plan_ahead(p);
+    p->wp_n++;
+    const int rc = plan_next(p);
     if (rc != PB_OK) {
-        p->count--; /* plan_slot commits nothing on error */
+        p->wp_n--; /* plan_slot commits nothing on error */
+        return rc;
     }
-    return rc;
+    p->pushed = p->wp_n;
+    return PB_OK;
 }
 
 int pb_end_stream(pb_planner_t *p)
@@ -358,14 +458,34 @@ int pb_end_stream(pb_planner_t *p)
     if (p == NULL) {
         return PB_ERR_ARG;
     }
+    if (p->ended) {
+        return PB_OK;
+    }
     /* A refused end (the last segment to rest would be too long, PB_ERR_RANGE)
-     * changes nothing, like a refused push: the stream stays open. Only the
-     * last segment is planned here, so undoing the flag undoes the call. */
-    const uint8_t was = p->ended;
+     * changes nothing, like a refused push: the stream stays open. */
+    reconcile(p);
     p->ended = 1u;
-    const int rc = plan_ahead(p);
+    const int rc = plan_next(p);
     if (rc != PB_OK) {
-        p->ended = was;
+        p->ended = 0u;
+    }
+    return rc;
+}
+
+int pb_service(pb_planner_t *p)
+{
+    if (p == NULL) {
+        return PB_ERR_ARG;
+    }
+    reconcile(p);
+    if (p->qs_want) {
+        return post_brakes(p);
+    }
+    const int rc = plan_next(p);
+    if (rc != PB_OK) {
+        /* A lookahead plan no push can be refused for any more: the tick
+         * returns it when the segment is due. */
+        pb_ho_publish(&p->ho, PB_HO_NORMAL, p->nx, rc);
     }
     return rc;
 }
@@ -374,92 +494,86 @@ int pb_end_stream(pb_planner_t *p)
 /// brings it to rest, drop the rest, and end the stream there.
 ///
 ///   running segment ends at rest     -> keep it alone, nothing to plan
-///   running segment ends at speed    -> keep it and the next; plan the next to rest
-///   between segments, at speed       -> keep the next; plan it to rest
+///   running segment ends at speed    -> keep it and the next, to rest
+///   between segments, at speed       -> keep the next, to rest
 ///   at rest (starved, or not started) -> keep nothing: finished where it is
 ///
-/// A segment that has started is never replanned (its ticks are under way),
-/// so the stop needs at most one segment beyond it. Planning to rest from a
-/// via speed is what a starved stream does (R5), so the via rule already
-/// keeps it possible; if it still fails, nothing changes.
+/// The next segment starts at plan_v, the speed the running (or last)
+/// segment ends with, so in all four cases the stream keeps nx + (plan_v
+/// != 0) segments, the last of them the next one's to-rest variant (R5),
+/// planned ahead (T2). The tick decides the same at its next boundary from
+/// its own state (T3); should it have started a segment in between, its
+/// answer is taken (reconcile). A segment that has started is never
+/// replanned. If the to-rest variant cannot be planned, nothing changes.
 int pb_stop(pb_planner_t *p)
 {
     if (p == NULL) {
         return PB_ERR_ARG;
     }
-    const uint32_t count0 = p->count, planned0 = p->planned;
-    const uint8_t ended0 = p->ended;
-    pb_real_t q0[PB_JOINTS], v0[PB_JOINTS];
+    reconcile(p);
+    if (p->stopped) {
+        return PB_OK; /* already stopping: the same stop again */
+    }
+    int at_speed = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
-        q0[j] = p->plan_q_deg[j];
-        v0[j] = p->plan_v_deg_s[j];
+        at_speed |= p->plan_v_deg_s[j] != PB_R(0.0);
     }
-    uint32_t keep = 0u;
-    if (p->active) {
-        const pb_slot_t *run = slot_at(p, 0u);
-        keep = 1u;
-        for (int j = 0; j < PB_JOINTS; j++) {
-            const pb_seg_t *sg = &p->live.run[j].seg;
-            if (sg->ue_deg_s > PB_R(0.0)) {
-                keep = 2u;
-            }
-            p->plan_q_deg[j] = run->q_deg[j];
-            p->plan_v_deg_s[j] = sg->sign * sg->ue_deg_s;
-        }
-        p->planned = 1u;
-    } else if (p->count > 0u) {
-        /* The joints are at the start of slot 0 (the last setpoint), at its start speed. */
-        const pb_slot_t *next = slot_at(p, 0u);
-        for (int j = 0; j < PB_JOINTS; j++) {
-            if (p->planned > 0u) {
-                p->plan_q_deg[j] = p->pos_deg[j];
-                p->plan_v_deg_s[j] =
-                    sign_of(next->q_deg[j] - p->pos_deg[j]) * next->seg[j].us_deg_s;
-            }
-            if (p->plan_v_deg_s[j] != PB_R(0.0)) {
-                keep = 1u;
-            }
-        }
-        p->planned = 0u;
-    }
-    if (keep < p->count) {
-        p->count = keep;
-    }
-    if (keep == 0u) {
-        for (int j = 0; j < PB_JOINTS; j++) {
-            p->plan_q_deg[j] = p->pos_deg[j];
-            p->plan_v_deg_s[j] = PB_R(0.0);
+    if (at_speed) {
+        const int rc = plan_rest(p);
+        if (rc != PB_OK) {
+            return rc;
         }
     }
+    const uint32_t keep = p->nx + (at_speed ? 1u : 0u);
+    if (p->wp_n > keep) {
+        p->wp_n = keep;
+    }
+    p->pushed = p->wp_n;
     p->ended = 1u;
-    const int rc = plan_ahead(p);
-    if (rc != PB_OK) {
-        p->count = count0;
-        p->planned = planned0;
-        p->ended = ended0;
-        for (int j = 0; j < PB_JOINTS; j++) {
-            p->plan_q_deg[j] = q0[j];
-            p->plan_v_deg_s[j] = v0[j];
-        }
-    }
-    return rc;
+    p->stopped = 1u;
+    p->stop_wait = 1u;
+    pb_ho_post(&p->ho.stop_req);
+    return PB_OK;
 }
 
-/// Quick stop (planner.h): one brake per joint (brake.h) from the last
-/// setpoint's state, which is where the joint is at t = 0; the ticks after
-/// it are at t = k dt, k = 1, 2, ... The jerk J = amax / t_ramp with
-/// t_ramp = max(min_ramp_ticks, 2) dt keeps every acceleration ramp of the
-/// brake at least 2 ticks long (|da| <= amax / 2 per tick, no step at the
-/// servo's resolution), and J <= jmax keeps a configured jerk limit. The
-/// joints are not synchronised: each stops as fast as it can, so the arm
-/// leaves the path. Nothing can fail, so nothing needs undoing.
-int pb_quick_stop(pb_planner_t *p)
+/// Posts the quick stop's brakes (pb_quick_stop): one brake per joint
+/// (brake.h) from the last setpoint's state, which is where the joint is at
+/// t = 0; the ticks after it are at t = k dt, k = 1, 2, ... That state is
+/// read under the tick's seqlock (handoff.h sp_seq): the brakes are tagged
+/// with the sequence they start from, and the tick takes them only if no
+/// setpoint came after it (else pb_service plans them again). The jerk
+/// J = amax / t_ramp with t_ramp = max(min_ramp_ticks, 2) dt keeps every
+/// acceleration ramp of the brake at least 2 ticks long (|da| <= amax / 2
+/// per tick, no step at the servo's resolution), and J <= jmax keeps a
+/// configured jerk limit. The joints are not synchronised: each stops as
+/// fast as it can, so the arm leaves the path.
+static int post_brakes(pb_planner_t *p)
 {
-    if (p == NULL) {
-        return PB_ERR_ARG;
+    pb_handoff_t *h = &p->ho;
+    if (h->qs_req != h->qs_ack) {
+        return PB_OK; /* posted, not yet answered */
     }
-    if (p->braking) {
-        return PB_OK; /* already the fastest stop */
+    PB_BARRIER();
+    if (h->qs_req != 0u && h->qs_taken) {
+        p->qs_want = 0u;
+        p->wp_n = h->done; /* the tick's: no segment after the brakes */
+        p->pushed = p->wp_n;
+        return PB_OK;
+    }
+    const uint32_t seq = h->sp_seq;
+    if ((seq & 1u) != 0u) {
+        return PB_OK; /* a setpoint is being written: next time */
+    }
+    PB_BARRIER();
+    pb_real_t q[PB_JOINTS], v[PB_JOINTS], a[PB_JOINTS];
+    for (int j = 0; j < PB_JOINTS; j++) {
+        q[j] = p->pos_deg[j];
+        v[j] = p->vel_deg_s[j];
+        a[j] = p->acc_deg_s2[j];
+    }
+    PB_BARRIER();
+    if (h->sp_seq != seq) {
+        return PB_OK; /* torn by a tick: next time */
     }
     const uint32_t m = p->cfg.min_ramp_ticks > 2u ? p->cfg.min_ramp_ticks : 2u;
     const pb_real_t t_ramp = (pb_real_t)m * p->dt_s;
@@ -470,21 +584,45 @@ int pb_quick_stop(pb_planner_t *p)
         if (jmax > PB_R(0.0) && jmax < jerk) {
             jerk = jmax;
         }
-        pb_brake_plan(&p->live.brake[j], p->pos_deg[j], p->vel_deg_s[j], p->acc_deg_s2[j], amax, jerk,
-                      p->cfg.vmax_deg_s[j]);
-        pb_brake_set_ticks(&p->live.brake[j], p->dt_s);
-        p->plan_q_deg[j] = pb_brake_rest_deg(&p->live.brake[j]);
-        p->plan_v_deg_s[j] = PB_R(0.0);
+        pb_brake_plan(&p->brake[j], q[j], v[j], a[j], amax, jerk, p->cfg.vmax_deg_s[j]);
+        pb_brake_set_ticks(&p->brake[j], p->dt_s);
     }
-    p->count = 0u;
-    p->planned = 0u;
-    p->active = 0u;
-    p->seg_tick = 0u;
-    p->ended = 1u;
-    p->brake_tick = 0u;
-    p->braking = 1u;
+    h->qs_seq = seq;
+    pb_ho_post(&h->qs_req);
     return PB_OK;
 }
+
+int pb_quick_stop(pb_planner_t *p)
+{
+    if (p == NULL) {
+        return PB_ERR_ARG;
+    }
+    reconcile(p);
+    if (p->qs_want || p->braking) {
+        return PB_OK; /* already the fastest stop */
+    }
+    /* Every queued waypoint is dropped at once (planner.h): the tick takes
+     * no segment after the brakes. */
+    p->wp_n = p->ho.done;
+    p->pushed = p->wp_n;
+    p->ended = 1u;
+    p->stopped = 1u;
+    p->qs_want = 1u;
+    return post_brakes(p);
+}
+
+uint32_t pb_free_slots(const pb_planner_t *p)
+{
+    if (p == NULL) {
+        return 0u;
+    }
+    /* The tick may have finished a segment a quick stop is about to drop
+     * (wp_n already dropped it): never more than PB_RING_CAP. */
+    const uint32_t used = p->wp_n - p->ho.done;
+    return used > (uint32_t)PB_RING_CAP ? (uint32_t)PB_RING_CAP : (uint32_t)PB_RING_CAP - used;
+}
+
+/* ---- Tick context (planner.h T1, T3, T4) ---- */
 
 /// One tick of a quick stop: every joint's brake at t = brake_tick * dt
 /// (formed from whole ticks, pb_brake_eval_tick); PB_FINISHED on the tick
@@ -497,7 +635,7 @@ static int brake_step(pb_planner_t *p, pb_setpoint_t *out)
     }
     int moving = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_brake_t *b = &p->live.brake[j];
+        const pb_brake_t *b = &p->brake[j];
         const pb_kin_t k = pb_brake_eval_tick(b, p->brake_tick, p->dt_s);
         out->q_deg[j] = b->q0_deg + k.s_deg; /* from t = duration on: pb_brake_rest_deg() */
         out->v_deg_s[j] = k.v_deg_s;
@@ -514,44 +652,78 @@ static int brake_step(pb_planner_t *p, pb_setpoint_t *out)
     return PB_RUNNING;
 }
 
-/// Starts the segment of slot 0 from the last setpoint, where the segment
-/// before it ended (R6): each joint's profile back from the slot, signed by
-/// its direction, and its first piece prepared (piece.h).
-static void start_segment(pb_planner_t *p, const pb_slot_t *sl)
+/// The commands posted since the last tick (handoff.h H4), quick stop
+/// first: it takes the brakes if they start from the last setpoint; a stop
+/// decides how many segments run (pb_stop's table) from the tick's own
+/// state, which is what pb_stop predicted unless a segment started since.
+static void take_commands(pb_planner_t *p)
 {
-    const pb_real_t dur = (pb_real_t)sl->n_ticks * p->dt_s; /* as plan_slot fit it */
-    for (int j = 0; j < PB_JOINTS; j++) {
-        pb_seg_t seg;
-        pb_seg_unpack(&p->law[j], &sl->seg[j], sign_of(sl->q_deg[j] - p->pos_deg[j]), dur, &seg);
-        pb_run_start(&p->live.run[j], &seg, p->pos_deg[j], p->cfg.ratio, p->dt_s);
+    pb_handoff_t *h = &p->ho;
+    const uint32_t qs = h->qs_req;
+    if (qs != h->qs_ack) {
+        PB_BARRIER();
+        const int take = !p->braking && h->qs_seq == h->sp_seq;
+        if (take) {
+            p->braking = 1u;
+            p->brake_tick = 0u;
+            p->active = 0u;
+            p->seg_tick = 0u;
+            p->stopping = 1u;
+            p->stop_n = h->done;
+        }
+        h->qs_taken = (uint8_t)(take || p->braking);
+        pb_ho_ack(&h->qs_ack, qs);
     }
+    const uint32_t st = h->stop_req;
+    if (st != h->stop_ack) {
+        if (!p->stopping) {
+            const pb_prep_t *run = &h->buf[h->run_buf];
+            int at_speed = 0;
+            for (int j = 0; j < PB_JOINTS; j++) {
+                at_speed |= p->active ? run->run[j].seg.ue_deg_s > PB_R(0.0)
+                                      : p->vel_deg_s[j] != PB_R(0.0);
+            }
+            p->stopping = 1u;
+            p->stop_rest = (uint8_t)at_speed;
+            p->stop_n = h->started + (at_speed ? 1u : 0u);
+        }
+        h->stop_n = p->stop_n;
+        pb_ho_ack(&h->stop_ack, st);
+    }
+}
+
+/// Starts the segment due if one is prepared (T1: a selection). PB_OK,
+/// the error of its plan, or PB_ERR_LATE (T4, from speed: nothing changes).
+static int start_due(pb_planner_t *p)
+{
+    pb_handoff_t *h = &p->ho;
+    const uint32_t k = h->done;
+    if (!(p->stopping ? k < p->stop_n : k < p->pushed)) {
+        return PB_OK;
+    }
+    int rc;
+    const int v = pb_ho_pick(h, k, p->stopping && p->stop_rest && k + 1u == p->stop_n, &rc);
+    if (v >= 0 && rc != PB_OK) {
+        return rc;
+    }
+    if (v < 0) {
+        for (int j = 0; j < PB_JOINTS; j++) {
+            if (p->vel_deg_s[j] != PB_R(0.0)) {
+                return PB_ERR_LATE;
+            }
+        }
+        return PB_OK; /* from rest: hold until it is ready */
+    }
+    (void)pb_ho_start(h, v, k);
     p->active = 1u;
     p->seg_tick = 0u;
+    return PB_OK;
 }
 
-uint32_t pb_free_slots(const pb_planner_t *p)
+/// The tick itself, between the seqlock's two increments.
+static int tick_body(pb_planner_t *p, pb_setpoint_t *out)
 {
-    return (p == NULL) ? 0u : (uint32_t)PB_RING_CAP - p->count;
-}
-
-int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
-{
-    if (p == NULL || out == NULL) {
-        return PB_ERR_ARG;
-    }
-    p->plans_last_tick = 0u;
-    if (!p->active && p->count > 0u) {
-        if (p->planned == 0u) {
-            /* (R5) starved: the next waypoint is not known, stop on this one. */
-            const int rc = plan_slot(p, 0u, 0);
-            if (rc != PB_OK) {
-                return rc;
-            }
-            p->planned = 1u;
-            p->plans_last_tick++;
-        }
-        start_segment(p, slot_at(p, 0u));
-    }
+    pb_handoff_t *h = &p->ho;
     p->tick++;
     out->tick = p->tick;
     out->reached = 0u;
@@ -559,6 +731,7 @@ int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
     if (p->braking) {
         return brake_step(p, out); /* quick stop (pb_quick_stop) */
     }
+    const int ended = p->stopping || p->ended;
     if (!p->active) {
         for (int j = 0; j < PB_JOINTS; j++) {
             out->q_deg[j] = p->pos_deg[j];
@@ -567,37 +740,67 @@ int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
             p->vel_deg_s[j] = PB_R(0.0);
             p->acc_deg_s2[j] = PB_R(0.0);
         }
-        return p->ended ? PB_FINISHED : PB_STARVED;
+        const int more = p->stopping ? h->done < p->stop_n : h->done < p->pushed;
+        return (ended && !more) ? PB_FINISHED : PB_STARVED;
     }
-    const pb_slot_t *sl = slot_at(p, 0u);
+    const pb_prep_t *sl = &h->buf[h->run_buf];
     p->seg_tick++;
     if (p->seg_tick >= sl->n_ticks) {
         /* (R3) the last tick of a segment is the waypoint itself. */
         for (int j = 0; j < PB_JOINTS; j++) {
-            out->q_deg[j] = sl->q_deg[j];
-            out->v_deg_s[j] = p->live.run[j].seg.sign * p->live.run[j].seg.ue_deg_s;
+            out->q_deg[j] = sl->q_end_deg[j];
+            out->v_deg_s[j] = sl->run[j].seg.sign * sl->run[j].seg.ue_deg_s;
             out->a_deg_s2[j] = PB_R(0.0);
-            p->pos_deg[j] = sl->q_deg[j];
+            p->pos_deg[j] = sl->q_end_deg[j];
             p->vel_deg_s[j] = out->v_deg_s[j];
             p->acc_deg_s2[j] = PB_R(0.0);
         }
         out->reached = 1u;
         out->reached_tag = sl->tag;
-        p->head = (p->head + 1u) % (uint32_t)PB_RING_CAP;
-        p->count--;
-        p->planned--;
         p->active = 0u;
-        if (p->count > 0u) {
+        const uint32_t done = h->done + 1u;
+        h->done = done;
+        if (p->stopping ? done < p->stop_n : done < p->pushed) {
             return PB_RUNNING;
         }
-        return p->ended ? PB_FINISHED : PB_STARVED;
+        return ended ? PB_FINISHED : PB_STARVED;
     }
-    pb_run_ticks(p->live.run, p->seg_tick, p->cfg.ratio, p->dt_s, out->q_deg, out->v_deg_s,
-                 out->a_deg_s2);
+    pb_run_t *run = h->buf[h->run_buf].run;
+    pb_run_ticks(run, p->seg_tick, p->cfg.ratio, p->dt_s, out->q_deg, out->v_deg_s, out->a_deg_s2);
     for (int j = 0; j < PB_JOINTS; j++) {
         p->pos_deg[j] = out->q_deg[j];
         p->vel_deg_s[j] = out->v_deg_s[j];
         p->acc_deg_s2[j] = out->a_deg_s2[j];
     }
     return PB_RUNNING;
+}
+
+int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
+{
+    if (p == NULL || out == NULL) {
+        return PB_ERR_ARG;
+    }
+    take_commands(p);
+    if (!p->braking && !p->active) {
+        const int rc = start_due(p);
+        if (rc != PB_OK) {
+            return rc;
+        }
+    }
+    pb_handoff_t *h = &p->ho;
+    h->sp_seq = h->sp_seq + 1u; /* odd: the setpoint state is being written */
+    PB_BARRIER();
+    const int rc = tick_body(p, out);
+    PB_BARRIER();
+    h->sp_seq = h->sp_seq + 1u;
+    return rc;
+}
+
+int pb_step(pb_planner_t *p, pb_setpoint_t *out)
+{
+    if (p == NULL || out == NULL) {
+        return PB_ERR_ARG;
+    }
+    (void)pb_service(p); /* its error, if any, is the tick's when it matters */
+    return pb_tick(p, out);
 }

@@ -126,7 +126,7 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
         if (rc == PB_ERR_FULL) {
             t1 = now_ns();
             r->push_ns += t1 - t0;
-            rc = pb_tick(&g_planner, &r->last);
+            rc = pb_step(&g_planner, &r->last);
             r->ticks++;
             t0 = now_ns();
             r->tick_ns += t0 - t1;
@@ -155,7 +155,7 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
         unsigned long n = 0, starved = 0;
         t0 = now_ns();
         do {
-            rc = pb_tick(&g_planner, &r->last);
+            rc = pb_step(&g_planner, &r->last);
             ++n;
             if (rc == PB_STARVED) {
                 ++starved;
@@ -359,7 +359,11 @@ static int suite_case(suite_t *s, long cs)
                 } while (all && pushed < c->n_wp);
             }
         }
-        const int starts = !g_planner.active && g_planner.count > 0u;
+        /* The planning context's step first (planner.h T2), not measured as
+         * the tick's: pb_tick only evaluates (T1). */
+        (void)pb_service(&g_planner);
+        const int starts = !g_planner.active && g_planner.wp_n != g_planner.ho.done;
+        const uint32_t plans0 = g_planner.plans_total;
         const uint32_t free0 = pb_free_slots(&g_planner);
         pb_setpoint_t sp;
         const int dump = s->mode == SUITE_MEASURE && s->next_t < g_n_cand_t &&
@@ -384,9 +388,9 @@ static int suite_case(suite_t *s, long cs)
             return -1;
         }
         local++;
-        s->plans_in_ticks += (long)g_planner.plans_last_tick;
+        s->plans_in_ticks += (long)(g_planner.plans_total - plans0); /* 0: T1 */
         if (s->mode == SUITE_LIST) {
-            const char *why = g_planner.plans_last_tick > 0u ? "plans"
+            const char *why = g_planner.plans_total != plans0 ? "plans"
                               : starts                       ? "starts a segment"
                               : pb_free_slots(&g_planner) > free0 ? "ends a segment"
                                                                  : NULL;
@@ -533,7 +537,7 @@ static int path_main(long n, long seed)
             }
         }
         pb_setpoint_t sp;
-        rc = pb_tick(&g_planner, &sp);
+        rc = pb_step(&g_planner, &sp);
         g_tick_calls++;
         if (rc < 0 || ++ticks > BENCH_MAX_TICKS) {
             fprintf(stderr, "bench_core: --path: pb_tick failed: %d\n", rc);

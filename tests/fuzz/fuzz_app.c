@@ -112,6 +112,7 @@ static void poll(void)
 
 static void tick(void)
 {
+    (void)pb_app_plan(&app); /* the planning context's step (app.h C17) */
     fk.sends = fk.recvs = 0u;
     const double t0 = fz_now_s();
     const int rc = pb_app_tick(&app);

@@ -93,19 +93,33 @@ static void read_config(fz_in_t *in, pb_config_t *c)
     c->min_ramp_ticks = (mb & 0x80u) ? (uint32_t)fz_u16(in) % 1001u : (uint32_t)(mb % 9u);
 }
 
+/* Waypoints the planner holds (pushed and not yet reached). */
+static uint32_t held(const pb_planner_t *p)
+{
+    return p->wp_n - p->ho.done;
+}
+
+/* What a failed tick must leave alone: the tick's own state (planner.h T1;
+ * the pb_service of pb_step before it may have published a failure). */
+static int tick_same(const pb_planner_t *a, const pb_planner_t *b)
+{
+    return a->tick == b->tick && a->seg_tick == b->seg_tick && a->active == b->active &&
+           a->ho.started == b->ho.started && a->ho.done == b->ho.done &&
+           memcmp(a->pos_deg, b->pos_deg, sizeof a->pos_deg) == 0;
+}
+
 /* What a refused call must leave alone. */
 static int planner_same(const pb_planner_t *a, const pb_planner_t *b)
 {
-    if (memcmp(&a->cfg, &b->cfg, sizeof a->cfg) != 0 || a->head != b->head || a->count != b->count ||
-        a->planned != b->planned || a->tick != b->tick || a->seg_tick != b->seg_tick ||
-        a->active != b->active || a->ended != b->ended ||
+    if (memcmp(&a->cfg, &b->cfg, sizeof a->cfg) != 0 || a->wp_n != b->wp_n || a->nx != b->nx ||
+        !tick_same(a, b) || a->ended != b->ended ||
         memcmp(a->plan_q_deg, b->plan_q_deg, sizeof a->plan_q_deg) != 0 ||
         memcmp(a->plan_v_deg_s, b->plan_v_deg_s, sizeof a->plan_v_deg_s) != 0 ||
-        memcmp(a->pos_deg, b->pos_deg, sizeof a->pos_deg) != 0) {
+        memcmp((const void *)a->ho.var_tag, (const void *)b->ho.var_tag, sizeof a->ho.var_tag) != 0) {
         return 0;
     }
-    for (uint32_t i = 0; i < a->count; i++) {
-        const uint32_t k = (a->head + i) % (uint32_t)PB_RING_CAP;
+    for (uint32_t i = a->ho.done; i != a->wp_n; i++) {
+        const uint32_t k = i % (uint32_t)PB_RING_CAP;
         if (memcmp(&a->ring[k], &b->ring[k], sizeof a->ring[k]) != 0) {
             return 0;
         }
@@ -162,7 +176,7 @@ static void do_push(const pb_waypoint_t *wp)
         bad = bad || !isfinite((double)wp->q_deg[j]) || PB_FABS(wp->q_deg[j]) > PB_Q_MAX_DEG;
     }
     const int expect = pl.ended ? PB_ERR_STATE
-                       : pl.count >= (uint32_t)PB_RING_CAP ? PB_ERR_FULL
+                       : held(&pl) >= (uint32_t)PB_RING_CAP ? PB_ERR_FULL
                        : bad ? PB_ERR_ARG
                              : PB_OK;
     if (tracing()) {
@@ -183,9 +197,9 @@ static void do_push(const pb_waypoint_t *wp)
         FZ_CHECK(planner_same(&before, &pl), "refused pb_push (rc %d) changed the planner", rc);
         return;
     }
-    FZ_CHECK(pl.count == before.count + 1u, "pb_push: count %u after %u", pl.count, before.count);
-    FZ_CHECK(pl.planned >= before.planned && pl.planned - before.planned <= 2u,
-             "pb_push planned %u segments", pl.planned - before.planned);
+    FZ_CHECK(held(&pl) == held(&before) + 1u, "pb_push: count %u after %u", held(&pl), held(&before));
+    FZ_CHECK(pl.plans_total - before.plans_total <= 2u, "pb_push planned %u variants",
+             pl.plans_total - before.plans_total);
     const uint32_t k = (fifo_head + fifo_n) % (uint32_t)PB_RING_CAP;
     for (int j = 0; j < PB_JOINTS; j++) {
         fifo[k][j] = wp->q_deg[j];
@@ -211,8 +225,8 @@ static void do_end(void)
         return;
     }
     FZ_CHECK(pl.ended == 1u, "pb_end_stream: not ended");
-    FZ_CHECK(pl.planned >= before.planned && pl.planned - before.planned <= 2u,
-             "pb_end_stream planned %u segments", pl.planned - before.planned);
+    FZ_CHECK(pl.plans_total - before.plans_total <= 2u, "pb_end_stream planned %u variants",
+             pl.plans_total - before.plans_total);
 }
 
 /* One tick with every check; returns the pb_tick result. */
@@ -223,15 +237,15 @@ static int do_tick(void)
     before = pl;
     const uint32_t free0 = pb_free_slots(&pl);
     const double t0 = fz_now_s();
-    const int rc = pb_tick(&pl, &sp);
+    const int rc = pb_step(&pl, &sp);
     const double t = fz_now_s() - t0;
     ticks_left--;
     FZ_CHECK(t <= fz_call_budget_s(), "pb_tick took %.3f s", t);
     if (rc < 0) {
-        /* Only the starved plan (R5) can fail, with a defined error. */
-        FZ_CHECK(rc == PB_ERR_RANGE && !before.active && before.planned == 0u && before.count > 0u,
-                 "pb_tick rc %d", rc);
-        FZ_CHECK(planner_same(&before, &pl), "failed pb_tick changed the planner");
+        /* Only the plan of the segment due can fail (the tick plans
+         * nothing, planner.h T1), with a defined error, between segments. */
+        FZ_CHECK(rc == PB_ERR_RANGE && !before.active && held(&before) > 0u, "pb_tick rc %d", rc);
+        FZ_CHECK(tick_same(&before, &pl), "failed pb_tick changed the planner");
         stuck = 1;
         return rc;
     }
@@ -240,9 +254,9 @@ static int do_tick(void)
     const uint32_t free1 = pb_free_slots(&pl);
     FZ_CHECK(free1 == free0 || free1 == free0 + 1u, "free slots %u -> %u", free0, free1);
     const uint32_t freed = free1 - free0;
-    /* Bounded work: at most one segment planned per tick (R5). */
-    FZ_CHECK(pl.planned + freed <= before.planned + 1u, "pb_tick planned %u segments",
-             pl.planned + freed - before.planned);
+    /* Bounded work: pb_service plans at most one segment's two variants. */
+    FZ_CHECK(pl.plans_total - before.plans_total <= 2u, "pb_step planned %u variants",
+             pl.plans_total - before.plans_total);
     const double dt = 1.0 / (double)cfg.rate_hz;
     for (int j = 0; j < PB_JOINTS; j++) {
         const double q = (double)sp.q_deg[j], v = (double)sp.v_deg_s[j], a = (double)sp.a_deg_s2[j];
@@ -274,8 +288,8 @@ static int do_tick(void)
         fifo_head = (fifo_head + 1u) % (uint32_t)PB_RING_CAP;
         fifo_n--;
     }
-    FZ_CHECK(fifo_n == pl.count, "tick %u: %u waypoints pending, planner holds %u", sp.tick, fifo_n,
-             pl.count);
+    FZ_CHECK(fifo_n == held(&pl), "tick %u: %u waypoints pending, planner holds %u", sp.tick, fifo_n,
+             held(&pl));
     if (rc != PB_RUNNING) {
         FZ_CHECK(fifo_n == 0u, "tick %u: STARVED/FINISHED with %u waypoints pending", sp.tick, fifo_n);
     }
@@ -293,16 +307,6 @@ static void do_ticks(long n)
             return;
         }
     }
-}
-
-/* Ticks still to run when every segment is planned (end of stream). */
-static long ticks_to_finish(void)
-{
-    long n = 0;
-    for (uint32_t i = 0; i < pl.count; i++) {
-        n += (long)pl.ring[(pl.head + i) % (uint32_t)PB_RING_CAP].n_ticks;
-    }
-    return n - (pl.active ? (long)pl.seg_tick : 0L);
 }
 
 static void push_mapped(fz_in_t *in, uint8_t op)
@@ -362,26 +366,25 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!inited || stuck) {
         return 0;
     }
-    /* The end: close the stream and, if it fits the budget, run it out:
-     * FINISHED exactly when every planned segment has run, all reached. */
+    /* The end: close the stream and run it out within the budget: FINISHED
+     * only when every accepted waypoint is reached. (Issue 13: only the next
+     * segment is planned, so the ticks left are not known in advance; a run
+     * the budget cuts short is not judged.) */
     if (!pl.ended) {
         do_end();
     }
-    if (pl.ended && pl.planned == pl.count && ticks_to_finish() < ticks_left) {
-        const long n = ticks_to_finish();
-        long done = 0;
+    if (pl.ended) {
         int rc = PB_RUNNING;
-        while (rc != PB_FINISHED && done <= n + 1 && !stuck) {
+        while (rc != PB_FINISHED && ticks_left > 0 && !stuck) {
             rc = do_tick();
-            done++;
         }
-        FZ_CHECK(rc == PB_FINISHED, "not FINISHED after %ld ticks (%ld expected)", done, n);
-        FZ_CHECK(done == (n > 0 ? n : 1), "FINISHED after %ld ticks, %ld expected", done, n);
-        FZ_CHECK(fifo_n == 0u, "FINISHED with %u waypoints not reached", fifo_n);
+        if (rc == PB_FINISHED) {
+            FZ_CHECK(fifo_n == 0u, "FINISHED with %u waypoints not reached", fifo_n);
+        }
     }
     if (getenv("FUZZ_VERBOSE") != NULL) {
         fprintf(stderr, "fuzz_planner: tick %u count %u ended %u ticks left %ld\n", (unsigned)pl.tick,
-                (unsigned)pl.count, pl.ended, ticks_left);
+                (unsigned)held(&pl), pl.ended, ticks_left);
     }
     return 0;
 }

@@ -111,7 +111,7 @@ static int tick_out(const char *name, int *status, uint32_t *ticks)
 {
     pb_setpoint_t sp;
     const uint32_t free_before = pb_free_slots(&g_planner);
-    const int rc = pb_tick(&g_planner, &sp);
+    const int rc = pb_step(&g_planner, &sp);
     if (rc < 0) {
         printf("error,%s,pb_tick,%d\n", name, rc);
         return -1;
@@ -224,7 +224,7 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
     int status = PB_RUNNING;
     for (uint32_t i = 1u; i < c->n_wp; i++) {
         while (pb_free_slots(&g_planner) == 0u) { /* not timed (no case fills the ring) */
-            status = pb_tick(&g_planner, &sp);
+            status = pb_step(&g_planner, &sp);
             if (status < 0) {
                 return -1;
             }
@@ -250,6 +250,7 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
     }
     if (per_tick) {
         while (status != PB_FINISHED && b->ticks < PBQ_MAX_TICKS) {
+            (void)pb_service(&g_planner); /* the planning context's, not timed (planner.h T1) */
             t0 = PBQ_CYCLES;
             status = pb_tick(&g_planner, &sp);
             const uint32_t d = PBQ_CYCLES - t0;
@@ -260,7 +261,8 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
             }
         }
     } else {
-        b->tick_counts = tick_loop(pb_tick, PBQ_MAX_TICKS, &b->ticks, &status);
+        /* pb_step: the planning side's pb_service and pb_tick, one context. */
+        b->tick_counts = tick_loop(pb_step, PBQ_MAX_TICKS, &b->ticks, &status);
         uint32_t stub_ticks = 0u;
         int stub_status = 0;
         b->stub_counts = tick_loop(pbq_stub_tick, b->ticks, &stub_ticks, &stub_status);

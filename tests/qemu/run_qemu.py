@@ -429,7 +429,7 @@ def bench(args):
         worst_case = max(rows, key=lambda k: rows[k][6])
         flash, ram = image_size(args.size, elf)
         print("%s (%s):" % (name, machine))
-        print("  paper benchmark: %.0f instructions per pb_tick (mean of %d; the calling loop's "
+        print("  paper benchmark: %.0f instructions per pb_step (pb_service + pb_tick, mean of %d; the calling loop's "
               "%.0f more not counted), %.0f per pb_push (mean of %d), %.0f for pb_end_stream"
               % (tick_i, ticks, loop_i, push_i, pushes, end_c * per_count))
         print("  largest single call over %d cases: pb_tick %.0f instructions (%s), pb_push %.0f "

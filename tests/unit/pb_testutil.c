@@ -211,7 +211,7 @@ long pbt_run(const pbt_case_t *c, pbt_check_t *k, int *rc)
         }
         const uint32_t before = pb_free_slots(&planner);
         pb_setpoint_t sp;
-        status = pb_tick(&planner, &sp);
+        status = pb_step(&planner, &sp);
         if (status < 0) {
             *rc = status;
             return -1;

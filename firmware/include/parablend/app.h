@@ -3,16 +3,18 @@
 /// (port.h). Portable C99, no heap, no globals: the caller owns a pb_app_t.
 ///
 ///   pb_app_init(&app, &port, base)  once;
-///   pb_app_poll(&app)               often (main loop / CAN RX interrupt
-///                                   bottom half): drains RX, answers frames;
-///   pb_app_on_timer(&app, n, us)    once per wake-up of the servo timer
-///                                   (n expirations, us late): the poll,
-///                                   TIMING's statistics and n clock ticks,
-///                                   the whole timer loop of a port;
+///   pb_app_poll(&app)               often, in the planning context (main
+///                                   loop / lowest-priority interrupt):
+///                                   drains RX, answers frames, plans (C17);
+///   pb_app_on_timer(&app, n, us)    once per wake-up of the servo timer, in
+///                                   the tick context (n expirations, us
+///                                   late): TIMING's statistics and n clock
+///                                   ticks, no planning (C17);
 ///   pb_app_rate_hz(&app)            after it: the rate the timer must run
 ///                                   at (the committed RateHz).
 /// pb_app_tick() and pb_app_timing() are the two halves of pb_app_on_timer
-/// for a port (or a test) that drives them apart.
+/// for a port (or a test) that drives them apart; pb_app_step() is a tick
+/// for a caller with one context.
 ///
 /// Errors follow parablend/pb_error.h: negative codes, results >= 0.
 ///
@@ -142,6 +144,20 @@
 ///       RUNNING, STOPPING, FINISHED with EndOfStream = 1) has no effect and
 ///       no REJECT, only a STATUS: a host resends it until STATUS.EndOfStream
 ///       shows it arrived, and a resend that crossed that STATUS is harmless.
+///  (C17) Two contexts (issue 13). The tick context (pb_app_on_timer,
+///       pb_app_tick: the servo timer's interrupt, at the highest priority
+///       of the application) only ticks the planner (planner.h T1: it
+///       selects and evaluates segments already prepared) and sends the
+///       setpoints and the periodic frames. The planning context
+///       (pb_app_poll, pb_app_plan: the main loop or the lowest-priority
+///       interrupt) decodes frames, pushes, ends, stops, plans and checks
+///       the heartbeat. Where the tick can preempt the poll, the port's
+///       tick_lock/tick_unlock (port.h) hold it off while the poll works on
+///       one frame, and let it in between frames and around every planner
+///       call (pb_push, pb_end_stream, pb_stop, pb_service: lock-free with
+///       the tick, handoff.h), so a burst of 192 frames with 16 pushes
+///       delays a tick by one frame's handling at most, never by a plan.
+///       In lockstep a SYNC's tick runs in the poll, after pb_service.
 #ifndef PARABLEND_APP_H
 #define PARABLEND_APP_H
 
@@ -212,17 +228,29 @@ int pb_app_init(pb_app_t *app, const pb_port_t *port, uint32_t base);
 /// of frames read, or a negative error (PB_ERR_ARG for NULL).
 int pb_app_poll(pb_app_t *app);
 
-/// One clock tick (C1). Returns PB_OK, or PB_ERR_ARG for NULL; the state
-/// after it is pb_app_state().
+/// One clock tick (C1), tick context (C17): the motion tick and its
+/// setpoints, the periodic frames; no frame read, no planning. Returns
+/// PB_OK, or PB_ERR_ARG for NULL; the state after it is pb_app_state().
 int pb_app_tick(pb_app_t *app);
 
-/// One wake-up of the port's servo timer: pb_app_poll(), then (expirations
+/// One wake-up of the port's servo timer, tick context (C17): (expirations
 /// >= 1) pb_app_timing(expirations - 1, latency_us) and expirations calls
 /// of pb_app_tick(): a late wake-up catches up, its missed deadlines
-/// counted. expirations 0: the poll only. The work is that of the poll and
-/// of expirations ticks, so a port bounds it by what it passes. Returns
-/// PB_OK, or PB_ERR_ARG for NULL.
+/// counted. expirations 0: nothing. The work is that of expirations ticks,
+/// so a port bounds it by what it passes. Returns PB_OK, or PB_ERR_ARG for
+/// NULL.
 int pb_app_on_timer(pb_app_t *app, uint32_t expirations, uint32_t latency_us);
+
+/// The planning step alone (planning context, C17): pb_service() of the
+/// planner, so that the next segment is ready before the running one ends
+/// (pb_app_poll() ends with it). A port whose tick and planning share one
+/// thread calls it between the ticks of a late wake-up. PB_OK, a planner
+/// error (the tick reports it when due: PLANNER_ERROR), PB_ERR_ARG for NULL.
+int pb_app_plan(pb_app_t *app);
+
+/// One clock tick for a caller with one context (tests, simulations): the
+/// heartbeat check, pb_app_plan(), pb_app_tick(). PB_OK, or PB_ERR_ARG.
+int pb_app_step(pb_app_t *app);
 
 /// The accessors: what a port may know of the device.
 /// State (PARABLEND_CAN_STATUS_STATE_*), or PB_ERR_ARG for NULL.

@@ -27,31 +27,52 @@
 ///       waypoint: transitions start and end at zero acceleration, and the
 ///       speed a segment ends with is the one the next starts with.
 ///
-/// Work per call: pb_tick() evaluates one polynomial piece per joint
-/// (piece.h: prepared when the piece starts, Horner per tick, no divide and
-/// no search) and, at most once per call, plans one segment (only when
-/// starved); a tick that starts a segment also rebuilds each joint's profile
-/// from its compact slot and prepares its first pieces; pb_push(),
-/// pb_end_stream() and pb_stop() plan at most one segment each (the one
-/// whose lookahead the call completes). pb_quick_stop() plans no segment:
-/// one closed-form brake per joint (brake.h), which pb_tick() then
-/// evaluates, O(1) per joint. Every loop is bounded.
-/// plans_total and plans_last_tick (pb_planner_t) count the plans;
-/// tests/unit/core/test_bounded_work.c checks these bounds over random streams
-/// that starve the planner, and `make bench` reports the most instructions
-/// one pb_tick() / pb_push() call took (tests/bench/bench_core.c). Measured
-/// (callgrind, host double build, 100 random cases of the property suite):
-/// mean pb_tick 290, the largest that plans nothing 6,103 (a segment start),
-/// the largest that plans (R5) 14,091; mean pb_push 9,547, the largest
-/// 98,799 (a segment that grows six times under R4, jerk-limited joints).
-/// Every search is bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps,
-/// PB_BISECT_STEPS fallback; R4 at most 64 attempts).
+/// Two contexts (issue 13). The tick context calls only pb_tick(); the
+/// planning context calls everything else (pb_init first, before the tick
+/// runs, then pb_push, pb_end_stream, pb_stop, pb_quick_stop, pb_free_slots
+/// and pb_service). They meet only in the handoff (handoff.h, lock-free,
+/// each field written by one side), so the tick may preempt planning at any
+/// point (an interrupt over a main loop) or run beside it:
+///  (T1) pb_tick() only evaluates: it starts a segment by selecting a buffer
+///       the planning side prepared (pieces built, piece.h), evaluates one
+///       polynomial piece per joint (preparing a piece that starts inside
+///       the segment, O(1)), applies posted commands, and never plans.
+///  (T2) Lazy planning: the planning side plans only the NEXT segment (the
+///       one after the running one), in two variants: to rest (R5) as soon
+///       as its waypoint is there, and with its lookahead (R1) when the
+///       waypoint after it is there or the stream has ended. A tick that
+///       must start a segment takes the lookahead variant if it is ready,
+///       else the to-rest one (starved, R5: only a selection). Later
+///       waypoints wait in the ring, unplanned, as lookahead.
+///  (T3) pb_stop() and pb_quick_stop() post commands that take effect at the
+///       next tick boundary; pb_free_slots() and pb_push() see their effect
+///       at once.
+///  (T4) If the planning side falls behind (no variant ready when a segment
+///       must start from speed), pb_tick() returns PB_ERR_LATE and changes
+///       nothing; from rest it holds (PB_STARVED) until one is ready.
+/// A caller with one context (the CLI, tests, a simulation) calls pb_step()
+/// instead of pb_tick(): pb_service(), then pb_tick(); its setpoints are the
+/// ones the planner gave before the split, tick for tick.
+///
+/// Work per call: pb_tick() is O(1) per joint, no plan (T1); pb_push(),
+/// pb_end_stream(), pb_stop() and pb_service() plan at most one segment, in
+/// at most its two variants (T2; each variant one bounded search, R4);
+/// pb_quick_stop() plans no segment: one closed-form brake per joint
+/// (brake.h), which pb_tick() then evaluates, O(1) per joint. Every loop is
+/// bounded. plans_total (pb_planner_t) counts the plans;
+/// tests/unit/core/test_bounded_work.c checks these bounds over random
+/// streams that starve the planner, and `make bench` reports the most
+/// instructions one pb_tick() / pb_push() call took
+/// (tests/bench/bench_core.c). Every search is bounded (bisect.h: kinks,
+/// PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS fallback; R4 at most 64
+/// attempts).
 #ifndef PARABLEND_PLANNER_H
 #define PARABLEND_PLANNER_H
 
 #include "parablend/segment.h"
 #include "parablend/piece.h"
 #include "parablend/brake.h"
+#include "parablend/handoff.h"
 
 /// Largest |position| accepted, in degrees.
 #define PB_Q_MAX_DEG PB_R(1e5)
@@ -64,7 +85,8 @@ enum {
     PB_ERR_FULL = -3,     ///< no free waypoint slot
     PB_ERR_STATE = -4,    ///< call not allowed now (e.g. push after end of stream)
     PB_ERR_RANGE = -5,    ///< a segment would exceed 2^31 ticks
-    PB_ERR_INTERNAL = -6  ///< a bounded search gave up (a bug: please report)
+    PB_ERR_INTERNAL = -6, ///< a bounded search gave up (a bug: please report)
+    PB_ERR_LATE = -7      ///< pb_tick: the planning side had not prepared the segment due (T4)
 };
 
 /// pb_tick() results (>= 0).
@@ -99,50 +121,58 @@ typedef struct {
     uint8_t reached;                ///< 1 on the tick that reaches a waypoint (R3), else 0
 } pb_setpoint_t;
 
-/// One ring slot: a waypoint and, once planned, the segment that ends on it,
-/// kept compact (segment.h pb_seg_pack_t): 88 bytes in float with 4 joints.
-/// The segment starts where the one before it ended (the planner's last
-/// setpoint when it starts), and its direction is the waypoints' own.
+/// One ring slot: a waypoint, until the segment ending on it is planned
+/// (T2): 24 bytes in float with 4 joints.
 typedef struct {
     pb_real_t q_deg[PB_JOINTS];
     pb_real_t speed_deg_s;
     uint32_t tag;        ///< pb_waypoint_t.tag, reported when the segment ends on it
-    uint32_t n_ticks;
-    pb_seg_pack_t seg[PB_JOINTS];
 } pb_slot_t;
 
-/// What only the motion under way needs: the running segment's pieces
-/// (piece.h) or, after a quick stop, which empties the ring, the brakes.
-typedef union {
-    pb_run_t run[PB_JOINTS];      ///< while a segment runs (active)
-    pb_brake_t brake[PB_JOINTS];  ///< quick stop: each joint's brake (pb_quick_stop, braking)
-} pb_live_t;
+/// One planned segment, compact (segment.h pb_seg_pack_t), before the
+/// planning side prepares its pieces into the handoff.
+typedef struct {
+    uint32_t n_ticks;
+    pb_seg_pack_t seg[PB_JOINTS];
+    pb_real_t v_end_deg_s[PB_JOINTS];  ///< signed speed it ends with
+} pb_plan_out_t;
 
 typedef struct pb_planner {
     pb_config_t cfg;
     pb_trans_law_t law[PB_JOINTS];
     pb_real_t dt_s;
-    pb_slot_t ring[PB_RING_CAP];
-    uint32_t head;       ///< slot of the segment running (or next to run)
-    uint32_t count;      ///< slots in use
-    uint32_t planned;    ///< slots from head whose segment is planned
-    pb_real_t plan_q_deg[PB_JOINTS];  ///< where the last planned segment ends
-    pb_real_t plan_v_deg_s[PB_JOINTS]; ///< signed speed it ends with
-    pb_real_t pos_deg[PB_JOINTS];     ///< last setpoint position
-    pb_real_t vel_deg_s[PB_JOINTS];   ///< last setpoint velocity (a quick stop starts there)
-    pb_real_t acc_deg_s2[PB_JOINTS];  ///< last setpoint acceleration
-    pb_live_t live;                   ///< running segment or brakes (see pb_live_t)
-    uint32_t brake_tick;              ///< ticks since the quick stop
-    uint8_t braking;                  ///< a quick stop is running
-    uint32_t tick;
-    uint32_t seg_tick;   ///< ticks done in the running segment
-    uint8_t active;      ///< head segment running
-    uint8_t ended;       ///< end of stream told
+    /* Planning context's (written by it only, H1). */
+    pb_slot_t ring[PB_RING_CAP];      ///< waypoint i in ring[i % PB_RING_CAP]
+    uint32_t wp_n;                    ///< waypoints pushed and kept
+    volatile uint32_t pushed;         ///< wp_n as the tick sees it
+    volatile uint8_t ended;           ///< end of stream told (or a stop posted)
+    uint32_t nx;                      ///< the next segment: `started` as last seen
+    pb_real_t plan_q_deg[PB_JOINTS];  ///< where segment nx starts
+    pb_real_t plan_v_deg_s[PB_JOINTS]; ///< signed speed it starts with
+    pb_real_t norm_v_deg_s[PB_JOINTS]; ///< end speed of nx's lookahead variant
+    pb_plan_out_t out;                ///< the last segment planned (plan_slot)
+    pb_brake_t brake[PB_JOINTS];      ///< quick stop: each joint's brake (posted, then frozen)
+    uint8_t stop_wait;                ///< a stop posted, its answer not yet seen
+    uint8_t qs_want;                  ///< a quick stop asked for, its brakes not yet taken
+    uint8_t stopped;                  ///< pb_stop or pb_quick_stop called since pb_init
     /* Statistics (read-only for the caller; the bounded-work tests and the
      * bench read them). Every segment is planned by one bounded search (R4),
      * so the number of plans per call bounds a call's work. */
-    uint32_t plans_total;     ///< segments planned since pb_init (wraps at 2^32)
-    uint32_t plans_last_tick; ///< segments the last pb_tick() call planned: 0, or 1 when starved (R5)
+    uint32_t plans_total;     ///< segment variants planned since pb_init (wraps at 2^32)
+    /* The link (handoff.h). */
+    pb_handoff_t ho;
+    /* Tick context's. */
+    pb_real_t pos_deg[PB_JOINTS];     ///< last setpoint position
+    pb_real_t vel_deg_s[PB_JOINTS];   ///< last setpoint velocity (a quick stop starts there)
+    pb_real_t acc_deg_s2[PB_JOINTS];  ///< last setpoint acceleration
+    uint32_t tick;
+    uint32_t seg_tick;   ///< ticks done in the running segment
+    uint32_t brake_tick; ///< ticks since the quick stop
+    uint32_t stop_n;     ///< stopping: segments run when at rest
+    uint8_t active;      ///< a segment runs (ho.buf[ho.run_buf])
+    uint8_t braking;     ///< a quick stop is running
+    uint8_t stopping;    ///< a stop or quick stop was taken: no segment from stop_n on
+    uint8_t stop_rest;   ///< segment stop_n - 1 starts with its to-rest variant
 } pb_planner_t;
 
 /// Default configuration: the paper's limits (10 deg/s, 20 deg/s^2, r 0.8),
@@ -155,13 +185,16 @@ void pb_config_default(pb_config_t *cfg);
 int pb_config_check(const pb_config_t *cfg);
 
 /// Starts a planner at rest at q0_deg. PB_ERR_ARG for NULL or a bad q0,
-/// PB_ERR_CONFIG for a bad configuration (p is then unusable).
+/// PB_ERR_CONFIG for a bad configuration (p is then unusable). Planning
+/// context, while the tick is not running on p.
 int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_JOINTS]);
 
 /// Appends a waypoint. PB_ERR_ARG: NULL, NaN/Inf, |q| > PB_Q_MAX_DEG or a
 /// negative speed; PB_ERR_FULL: no free slot; PB_ERR_STATE: after end of
-/// stream; PB_ERR_RANGE: the segment it completes would be too long. On any
-/// error nothing changes.
+/// stream; PB_ERR_RANGE: the next segment (T2), whose lookahead it
+/// completes, would be too long. On any error nothing changes. A segment
+/// further ahead is planned later (pb_service), and its failure is then
+/// pb_service's (and pb_tick's when that segment is due).
 int pb_push(pb_planner_t *p, const pb_waypoint_t *wp);
 
 /// No more waypoints will come: the last one is reached at rest. PB_ERR_RANGE
@@ -196,11 +229,26 @@ int pb_quick_stop(pb_planner_t *p);
 /// Free slots for pb_push().
 uint32_t pb_free_slots(const pb_planner_t *p);
 
+/// The planning context's step (T2): takes note of what the tick did, and
+/// plans the next segment if a variant of it is missing and can be planned
+/// (at most one segment, its two variants); retries a quick stop whose
+/// brakes the tick could not take. Call it often (a main loop, each poll):
+/// a segment must be planned before the one running ends. PB_OK, or the
+/// error of a lookahead plan that failed (PB_ERR_RANGE, PB_ERR_INTERNAL;
+/// pb_tick() returns it too when that segment is due). PB_ERR_ARG for NULL.
+int pb_service(pb_planner_t *p);
+
 /// Advances one servo tick and writes the setpoint; on the tick that reaches
 /// a waypoint (the last tick of its segment, R3) out->reached is 1 and
 /// out->reached_tag is that waypoint's tag (a waypoint dropped by a stop is
 /// never reported). Returns PB_RUNNING,
-/// PB_STARVED or PB_FINISHED, or a negative error (PB_ERR_ARG for NULL).
+/// PB_STARVED or PB_FINISHED, or a negative error (PB_ERR_ARG for NULL;
+/// the error of the plan of the segment due; PB_ERR_LATE, T4). Tick context
+/// only (T1): O(1) per joint, never plans.
 int pb_tick(pb_planner_t *p, pb_setpoint_t *out);
+
+/// One tick for a caller with a single context: pb_service(), then
+/// pb_tick() (whose result it returns).
+int pb_step(pb_planner_t *p, pb_setpoint_t *out);
 
 #endif

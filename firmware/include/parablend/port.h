@@ -41,6 +41,14 @@ typedef struct pb_port {
     /// Optional (may be NULL): a free-running microsecond clock (wrapping at
     /// 2^32). Without it the heartbeat timeout is never checked.
     uint32_t (*now_us)(void *ctx);
+    /// Optional (both NULL, or both set): where the tick context (app.h,
+    /// pb_app_on_timer) can preempt the planning context (pb_app_poll), the
+    /// planning context holds off the tick while it touches the app's state,
+    /// one frame at a time, never across a planner call (those meet the tick
+    /// lock-free, handoff.h). On a Cortex-M: BASEPRI at the tick's priority.
+    /// NULL where both run in one thread (the Linux port).
+    void (*tick_lock)(void *ctx);
+    void (*tick_unlock)(void *ctx);
 } pb_port_t;
 
 #endif

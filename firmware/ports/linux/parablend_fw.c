@@ -3,14 +3,18 @@
 ///
 ///   parablend-fw --channel vcan0 [--lockstep] [--base 0x100] [--rate HZ]
 ///
-/// Timer loop (default): a timerfd at the servo rate; each wake-up is one
-/// pb_app_on_timer (the poll, the missed deadlines and latency for TIMING,
-/// one tick per expiration, so a late wake-up catches up).
+/// Timer loop (default): a timerfd at the servo rate. The tick and the
+/// planning context (app.h C17) share this thread, tick first: each wake-up
+/// gives pb_app_timing its missed deadlines and latency, then, per
+/// expiration (a late wake-up catches up), pb_app_tick (the setpoints go
+/// out) and pb_app_plan (the next segment, in the time after the tick's
+/// frames); then pb_app_poll (frames, pushes, plans). So no frame and no
+/// plan ever runs between a wake-up and its setpoints.
 /// Lockstep loop (--lockstep): blocks in poll() on the CAN socket and the
 /// timerfd; a readable socket alone means pb_app_poll (SYNC frames tick the
-/// motion there, app.h C1), a timer expiration pb_app_on_timer
-/// (housekeeping: STATUS/PROGRESS periods, retries, heartbeat; its timing
-/// counts only for a TIMER stream).
+/// motion there, app.h C1), a timer expiration the same ticks as above
+/// (housekeeping: STATUS/PROGRESS periods, retries; its timing counts only
+/// for a TIMER stream), then the poll.
 /// Either loop serves both StartModes; they differ in which wakes it.
 ///
 /// Without --rate the timer follows the committed RateHz (1000 Hz before a
@@ -153,9 +157,14 @@ int main(int argc, char **argv)
         }
         if (n > 0) {
             const uint64_t lat_us = tk.last_lat_ns / 1000u;
-            pb_app_on_timer(&app, n > UINT32_MAX ? UINT32_MAX : (uint32_t)n,
-                            lat_us > UINT32_MAX ? UINT32_MAX : (uint32_t)lat_us);
-        } else if (rx) {
+            const uint32_t n32 = n > UINT32_MAX ? UINT32_MAX : (uint32_t)n;
+            pb_app_timing(&app, n32 - 1u, lat_us > UINT32_MAX ? UINT32_MAX : (uint32_t)lat_us);
+            for (uint32_t i = 0; i < n32; i++) {
+                (void)pb_app_tick(&app); /* the tick context: setpoints out first */
+                (void)pb_app_plan(&app); /* then the planning context */
+            }
+        }
+        if (n > 0 || rx) {
             pb_app_poll(&app);
         }
 

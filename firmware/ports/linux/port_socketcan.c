@@ -183,4 +183,6 @@ void pb_sc_port(pb_sc_t *sc, pb_port_t *port)
     port->can_send = sc_send;
     port->can_recv = sc_recv;
     port->now_us = pb_sc_now_us;
+    port->tick_lock = NULL; /* tick and planning share one thread (parablend_fw.c) */
+    port->tick_unlock = NULL;
 }

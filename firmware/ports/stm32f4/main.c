@@ -5,17 +5,22 @@
 /// Boots with CAN base PB_STM_CAN_BASE (0x100 unless built with
 /// STM32F4_CAN_BASE=..., docs/stm32f4.md) and the servo timer at 1000 Hz,
 /// which then follows the committed RateHz (like parablend-fw without
-/// --rate). Everything happens in interrupts:
+/// --rate). Everything happens in interrupts, the tick above the rest
+/// (issue 13, app.h C17, docs/stm32f4.md):
 ///
+///   priority 0x20  TIM2      the tick context: one wake-up of the servo
+///                            timer, pb_app_on_timer (timing, a tick per
+///                            expiration: the setpoints), then pends PendSV
 ///   priority 0x40  CAN1_RX0  FIFO 0 -> ring, then pends PendSV
 ///                  CAN1_SCE  bus-off latch, then pends PendSV
-///   priority 0x80  PendSV    pb_app_poll (frames between ticks: lockstep
-///                            SYNCs are answered at once)
-///                  TIM2      one wake-up of the servo timer: pb_app_on_timer
-///                            (poll, timing, a tick per expiration)
+///   priority 0xF0  PendSV    the planning context: pb_app_poll (frames,
+///                            pushes, plans; lockstep SYNCs are answered at
+///                            once), the lowest priority
 ///
-/// The two app-level handlers share one priority, so they never preempt each
-/// other: the app is not reentrant. The main loop sleeps (WFI) and drives
+/// TIM2 preempts the poll anywhere but where the poll holds it off
+/// (tick_lock: BASEPRI at TIM2's priority) while it works on one frame's
+/// app state; planner calls run unmasked, lock-free with the tick
+/// (handoff.h). The main loop sleeps (WFI) and drives
 /// the LED LD2 (PA5): on while RUNNING/STOPPING, a 1 Hz blink otherwise,
 /// 5 Hz when FAULTED, steady fast 10 Hz if CAN1 did not start. No heap.
 #include "parablend/app.h"
@@ -32,8 +37,9 @@
 #endif
 #define PB_STM_BOOT_RATE_HZ 1000u
 
+#define PB_PRIO_TICK 0x20u /* TIM2: the highest of the application */
 #define PB_PRIO_CAN 0x40u
-#define PB_PRIO_APP 0x80u
+#define PB_PRIO_PLAN 0xF0u /* PendSV: the lowest */
 
 /* State shared with the handlers: the port's owner is this file. */
 static pb_stm_can_t g_can;
@@ -69,6 +75,23 @@ void TIM2_IRQHandler(void)
     if (pb_app_rate_hz(&g_app) != g_tick.rate_hz)
         (void)pb_stm_tick_set_rate(&g_tick, pb_app_rate_hz(&g_app));
     pb_stm_tick_end(&g_tick);
+    /* The planning context runs after the tick: the next segment is planned
+     * before the running one ends (planner.h T2), the heartbeat checked. */
+    PB_SCB->ICSR = SCB_ICSR_PENDSVSET;
+}
+
+/* tick_lock/tick_unlock (port.h): BASEPRI masks TIM2 and everything below
+ * it while the poll holds them (one frame's handling, app.h C17). */
+static void stm_tick_lock(void *ctx)
+{
+    (void)ctx;
+    __asm__ volatile("msr basepri, %0" ::"r"(PB_PRIO_TICK) : "memory");
+}
+
+static void stm_tick_unlock(void *ctx)
+{
+    (void)ctx;
+    __asm__ volatile("msr basepri, %0" ::"r"(0u) : "memory");
 }
 
 static void led_init(void)
@@ -98,17 +121,19 @@ int main(void)
     const int can_ok = pb_stm_can_init(&g_can, PB_STM_CAN_BASE) == 0;
     pb_port_t port;
     pb_stm_can_port(&g_can, &port);
+    port.tick_lock = stm_tick_lock;
+    port.tick_unlock = stm_tick_unlock;
     if (pb_app_init(&g_app, &port, PB_STM_CAN_BASE) != PB_OK) {
         for (;;) led_set(blink(50000u));  /* bad build-time base */
     }
     g_app_up = 1u;
     (void)pb_stm_tick_init(&g_tick, PB_STM_BOOT_RATE_HZ);
 
-    /* PendSV at the app's priority (SHPR3 [23:16]); then the IRQs. */
-    PB_SCB->SHPR[2] = (PB_SCB->SHPR[2] & ~(0xFFu << SCB_SHPR3_PENDSV_Pos)) | (PB_PRIO_APP << SCB_SHPR3_PENDSV_Pos);
+    /* PendSV at the lowest priority (SHPR3 [23:16]); then the IRQs. */
+    PB_SCB->SHPR[2] = (PB_SCB->SHPR[2] & ~(0xFFu << SCB_SHPR3_PENDSV_Pos)) | (PB_PRIO_PLAN << SCB_SHPR3_PENDSV_Pos);
     pb_nvic_enable(PB_IRQ_CAN1_RX0, PB_PRIO_CAN);
     pb_nvic_enable(PB_IRQ_CAN1_SCE, PB_PRIO_CAN);
-    pb_nvic_enable(PB_IRQ_TIM2, PB_PRIO_APP);
+    pb_nvic_enable(PB_IRQ_TIM2, PB_PRIO_TICK);
 
     for (;;) {
         __asm__ volatile("wfi" ::: "memory");  /* g_app is re-read after it */

@@ -235,4 +235,6 @@ void pb_stm_can_port(pb_stm_can_t *c, pb_port_t *port)
     port->can_send = stm_send;
     port->can_recv = stm_recv;
     port->now_us = pb_stm_now_us;
+    port->tick_lock = NULL; /* main.c sets them: it owns the priorities */
+    port->tick_unlock = NULL;
 }

@@ -229,7 +229,7 @@ static void test_paper_lockstep(void **state)
     const unsigned mark = fk.tx_n;
 
     /* The timer must not tick a lockstep stream (C1). */
-    pb_app_tick(&app);
+    pb_app_step(&app);
     for (unsigned i = mark; i < fk.tx_n; i++) {
         assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
     }
@@ -264,7 +264,7 @@ static void test_paper_lockstep(void **state)
     unsigned i = mark;
     while (rc != PB_FINISHED) {
         pb_setpoint_t sp;
-        rc = pb_tick(&ref, &sp);
+        rc = pb_step(&ref, &sp);
         assert_true(rc >= 0);
         ticks++;
         for (int j = 0; j < 4; j++) {
@@ -702,10 +702,10 @@ static void test_timer_credits(void **state)
         const int in_flight = (int)(uint16_t)(sent - app.reached_seq);
         max_in_flight = in_flight > max_in_flight ? in_flight : max_in_flight;
         poll();
-        pb_app_tick(&app);
+        pb_app_step(&app);
         if (fk.tx_n > TX_CAP - 64u) {
             fk.tx_n = 0; /* the log would overflow (~60 s of motion): restart it, re-announce STATUS; reject_count below covers the dropped part */
-            pb_app_tick(&app);
+            pb_app_step(&app);
             app.status_due = 1u;
             poll();
         }
@@ -738,7 +738,7 @@ static void test_link_down_timer(void **state)
     for (; t < 100000 && app.state != PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE; t++) {
         fk.link_down = (uint8_t)(t >= down_from && t < down_to);
         poll();
-        assert_int_equal(pb_app_tick(&app), PB_OK);
+        assert_int_equal(pb_app_step(&app), PB_OK);
         assert_int_equal(pb_app_state(&app) == PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE, 0);
         if (t == down_to - 1) {
             assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
@@ -779,14 +779,14 @@ static void test_heartbeat_timeout(void **state)
         fk.now_us += 50000u;
         host_send(ID(HEARTBEAT), hb, 2);
         poll();
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
     /* A waypoint more, then the host goes silent mid-motion (C9). */
     waypoint_deg(2, 10, 0, 0, 0);
     poll();
     fk.now_us += 100001u;
-    pb_app_tick(&app);
+    pb_app_step(&app);
     /* The code is reported at once; the arm comes to rest first. */
     assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE);
     assert_int_equal(last_status().fault_code, PARABLEND_CAN_STATUS_FAULT_CODE_HEARTBEAT_TIMEOUT_CHOICE);
@@ -795,7 +795,7 @@ static void test_heartbeat_timeout(void **state)
     long ticks = 0;
     while (app.state == PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE && ticks < 100000) {
         const unsigned mark = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
         for (unsigned i = mark; i < fk.tx_n; i++) {
             if (fk.tx[i].id == ID(SETPOINT_J1)) {
@@ -830,7 +830,7 @@ static void test_heartbeat_timeout(void **state)
         fk.now_us += 1000u;
         host_send(ID(HEARTBEAT), hb, 2);
         poll();
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
     PBT_NEAR(app.held_q[0], 0.0, 1e-9);
@@ -849,7 +849,7 @@ static void test_stop_drops_queued_waypoints(void **state)
     control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
     poll();
     for (int k = 0; k < 1200; k++) { /* past waypoint 1 (5 deg at 10 deg/s) */
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.reached_seq, 1u);
     control(PARABLEND_CAN_CONTROL_COMMAND_STOP_CHOICE, PB_PROTO_VERSION, 0);
@@ -859,7 +859,7 @@ static void test_stop_drops_queued_waypoints(void **state)
     (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
     long ticks = 0;
     while (app.state == PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE && ticks < 100000) {
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
@@ -907,14 +907,14 @@ static long quick_stop_run(int stop_tick)
             (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
             stopped = 1;
             for (int j = 0; j < 4; j++) {
-                brake_s = fmax(brake_s, (double)pb_brake_duration(&app.pl.live.brake[j]));
+                brake_s = fmax(brake_s, (double)pb_brake_duration(&app.pl.brake[j]));
             }
         }
         if (stopped && app.state != PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE) {
             break;
         }
         const unsigned mark = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         after += stopped;
         int seen = 0;
         for (unsigned i = mark; i < fk.tx_n; i++) {
@@ -953,7 +953,7 @@ static long quick_stop_run(int stop_tick)
     /* Nothing after the FAULTED tick. */
     const unsigned m2 = fk.tx_n;
     for (int k = 0; k < 10; k++) {
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     for (unsigned i = m2; i < fk.tx_n; i++) {
         assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
@@ -972,7 +972,7 @@ static long quick_stop_run(int stop_tick)
     poll();
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
     for (int k = 0; k < 100000 && app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE; k++) {
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
     PBT_NEAR(app.held_q[0], 0.0, 1e-9);
@@ -1048,7 +1048,7 @@ static void test_timing_timer(void **state)
     to_ready();
     waypoint_deg(1, 5, 0, 0, 0);
     pb_app_timing(&app, 1000u, 1000u); /* READY: not counted */
-    pb_app_tick(&app);
+    pb_app_step(&app);
     poll();
     control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
     control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION,
@@ -1067,7 +1067,7 @@ static void test_timing_timer(void **state)
         const uint32_t lat = ticks == 150 ? 300u : (uint32_t)(ticks % 50);
         tm_feed(&ref, missed, lat);
         const unsigned before = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
         if (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE) {
             const unsigned n = timings_since(before, &t, &at);
@@ -1094,7 +1094,7 @@ static void test_timing_timer(void **state)
     mark = fk.tx_n;
     for (int k = 0; k < 250; k++) {
         pb_app_timing(&app, 5u, 5000u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(timings_since(mark, &t, &at), 0u);
     assert_int_equal(app.tm_missed_ticks, missed_then);
@@ -1114,7 +1114,7 @@ static void test_timing_timer(void **state)
     mark = fk.tx_n;
     for (int k = 0; k < 100; k++) {
         tm_feed(&ref2, 0u, 7u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(timings_since(mark, &t, &at), 1u);
     tm_expect(&ref2, &t);
@@ -1148,7 +1148,7 @@ static void test_timing_saturates_and_fault(void **state)
     struct parablend_can_timing_t t;
     unsigned at = 0;
     assert_int_equal(timings_since(mark, &t, &at), 0u);
-    pb_app_tick(&app); /* at rest on this tick: FAULTED */
+    pb_app_step(&app); /* at rest on this tick: FAULTED */
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
     assert_int_equal(timings_since(mark, &t, &at), 1u);
     assert_int_equal(status_at(at + 1u).state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
@@ -1177,7 +1177,7 @@ static void test_timing_lockstep(void **state)
     const unsigned mark = fk.tx_n;
     for (int k = 0; k < 200; k++) {
         pb_app_timing(&app, 3u, 500u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
         sync_frame();
         poll();
     }

@@ -1,13 +1,14 @@
-/// Bounded work per call (issue 5, "worst case per tick"): over seeded random
-/// streams that starve the planner at random (the host pushes late, in
-/// bursts, or not at all for a while), every pb_tick() plans at most one
-/// segment (planner.h: only when starved, R5), and pb_push(), pb_end_stream()
-/// and pb_stop() plan at most one segment each. Each segment is one bounded
-/// search (R4), so this bounds the work of every call. The counts come from
-/// the planner's statistics (pb_planner_t plans_total, plans_last_tick): a
-/// plan made anywhere shows in plans_total, so a pb_tick() that planned
-/// without saying so in plans_last_tick fails too. Streams without pb_stop()
-/// are also checked tick by tick by the independent checker (pb_testutil).
+/// Bounded work per call (issue 5, "worst case per tick"; issue 13, the two
+/// contexts): over seeded random streams that starve the planner at random
+/// (the host pushes late, in bursts, or not at all for a while), pb_tick()
+/// plans nothing, ever (planner.h T1: a starved tick only selects the
+/// to-rest variant the planning side prepared, R5), and pb_service(),
+/// pb_push(), pb_end_stream() and pb_stop() plan at most one segment each,
+/// in at most its two variants (T2). Each variant is one bounded search
+/// (R4), so this bounds the work of every call. The counts come from the
+/// planner's statistics (pb_planner_t plans_total): a plan made anywhere
+/// shows there. Streams without pb_stop() are also checked tick by tick by
+/// the independent checker (pb_testutil).
 /// A running segment's joints also move through their pieces (piece.h)
 /// forward only, at most PB_RUN_PIECES of them: each is prepared once.
 ///
@@ -28,8 +29,8 @@ static pbt_check_t g_check;
 static pb_planner_t g_p;
 
 typedef struct {
-    uint32_t tick, push, end, stop; /* most plans seen in one call */
-    long ticks, starved_plans, pushes, stops;
+    uint32_t service, push, end, stop; /* most plans seen in one call */
+    long ticks, starved_starts, pushes, stops;
 } bounds_t;
 
 static long env_long(const char *name, long dflt)
@@ -49,7 +50,7 @@ static void push_one(const pbt_case_t *c, int *pushed, bounds_t *b)
     const uint32_t n0 = g_p.plans_total;
     assert_int_equal(pb_push(&g_p, &wp), PB_OK);
     const uint32_t n = g_p.plans_total - n0;
-    assert_true(n <= 1u);
+    assert_true(n <= 2u);
     if (n > b->push) {
         b->push = n;
     }
@@ -59,7 +60,7 @@ static void push_one(const pbt_case_t *c, int *pushed, bounds_t *b)
         const uint32_t e0 = g_p.plans_total;
         assert_int_equal(pb_end_stream(&g_p), PB_OK);
         const uint32_t e = g_p.plans_total - e0;
-        assert_true(e <= 1u);
+        assert_true(e <= 2u);
         if (e > b->end) {
             b->end = e;
         }
@@ -113,18 +114,31 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
             stopped = 1;
         }
         const uint32_t before = pb_free_slots(&g_p);
-        const uint32_t t0 = g_p.plans_total;
+        const uint32_t v0 = g_p.plans_total;
+        assert_int_equal(pb_service(&g_p), PB_OK);
+        const uint32_t v = g_p.plans_total - v0;
+        if (v > 2u) {
+            fail_msg("tick %ld: pb_service planned %u variants (bound 2)", ticks, (unsigned)v);
+        }
+        if (v > b->service) {
+            b->service = v;
+        }
+        const uint32_t t0 = g_p.plans_total, started0 = g_p.ho.started;
         pb_setpoint_t sp;
         const int st = pb_tick(&g_p, &sp);
         assert_true(st >= 0);
         ticks++;
-        const uint32_t n = g_p.plans_total - t0;
-        if (n != g_p.plans_last_tick || n > 1u) {
-            fail_msg("tick %ld: pb_tick planned %u segment(s), plans_last_tick %u (bound 1)", ticks,
-                     (unsigned)n, (unsigned)g_p.plans_last_tick);
+        if (g_p.plans_total != t0) {
+            fail_msg("tick %ld: pb_tick planned %u segment(s) (bound 0)", ticks,
+                     (unsigned)(g_p.plans_total - t0));
         }
-        if (n > b->tick) {
-            b->tick = n;
+        /* A start with the to-rest variant while the stream is open and no
+         * stop was asked for: the planner starved (R5), and the tick only
+         * selected it. */
+        if (g_p.ho.started != started0 && !g_p.ended &&
+            g_p.ho.run_buf == g_p.ho.var_buf[PB_HO_REST] &&
+            !pb_ho_has(&g_p.ho, PB_HO_NORMAL, started0)) {
+            b->starved_starts++;
         }
         /* The per-tick work of a running segment (piece.h): each joint moves
          * through at most PB_RUN_PIECES pieces, forward only, so a segment
@@ -132,7 +146,7 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
          * evaluates. */
         if (g_p.active) {
             for (int j = 0; j < PB_JOINTS; j++) {
-                const uint32_t piece = g_p.live.run[j].piece;
+                const uint32_t piece = g_p.ho.buf[g_p.ho.run_buf].run[j].piece;
                 assert_true(piece < (uint32_t)PB_RUN_PIECES);
                 if (g_p.seg_tick > 1u && piece < last_piece[j]) {
                     fail_msg("tick %ld joint %d: piece %u after %u in one segment", ticks, j,
@@ -141,7 +155,6 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
                 last_piece[j] = piece;
             }
         }
-        b->starved_plans += (long)n;
         if (!with_stop) {
             pbt_check_tick(&g_check, &sp, pb_free_slots(&g_p) > before, st);
         }
@@ -171,11 +184,12 @@ static void test_bounded_plans_per_call(void **state)
     }
     /* The random schedule must really starve the planner, or the tick bound
      * was never put to the test. */
-    assert_true(b.starved_plans > cases / 4);
-    printf("bounded work: %ld cases, %ld ticks, %ld pushes, %ld stops; most plans in one call: "
-           "pb_tick %u (%ld starved plans), pb_push %u, pb_end_stream %u, pb_stop %u\n",
-           cases, b.ticks, b.pushes, b.stops, (unsigned)b.tick, b.starved_plans, (unsigned)b.push,
-           (unsigned)b.end, (unsigned)b.stop);
+    assert_true(b.starved_starts > cases / 4);
+    printf("bounded work: %ld cases, %ld ticks, %ld pushes, %ld stops; pb_tick plans nothing "
+           "(%ld starved starts); most variants planned in one call: pb_service %u, pb_push %u, "
+           "pb_end_stream %u, pb_stop %u\n",
+           cases, b.ticks, b.pushes, b.stops, b.starved_starts, (unsigned)b.service,
+           (unsigned)b.push, (unsigned)b.end, (unsigned)b.stop);
 }
 
 int main(void)

@@ -445,10 +445,10 @@ static long run_stopped(const pbt_case_t *c, long stop_tick, int kind, long *bou
                 assert_int_equal(pb_push(&g_p, &wp), PB_ERR_STATE);
                 double longest = 0.0;
                 for (int j = 0; j < PB_JOINTS; j++) {
-                    longest = fmax(longest, (double)pb_brake_duration(&g_p.live.brake[j]));
-                    cap |= g_p.live.brake[j].t_end[0] > PB_R(0.0);
+                    longest = fmax(longest, (double)pb_brake_duration(&g_p.brake[j]));
+                    cap |= g_p.brake[j].t_end[0] > PB_R(0.0);
                     /* the brake starts from the last setpoint */
-                    assert_true(g_p.live.brake[j].q0_deg == last.q_deg[j]);
+                    assert_true(g_p.brake[j].q0_deg == last.q_deg[j]);
                 }
                 *bound = (long)ceil(longest / dt - 1e-6);
                 assert_int_equal(pb_quick_stop(&g_p), PB_OK); /* again: no change */
@@ -457,7 +457,7 @@ static long run_stopped(const pbt_case_t *c, long stop_tick, int kind, long *bou
             }
         }
         pb_setpoint_t sp;
-        const int st = pb_tick(&g_p, &sp);
+        const int st = pb_step(&g_p, &sp);
         assert_true(st >= 0);
         ticks++;
         after += stopped;
@@ -508,7 +508,7 @@ static long run_stopped(const pbt_case_t *c, long stop_tick, int kind, long *bou
     }
     /* FINISHED holds the position; pb_init starts anew. */
     pb_setpoint_t sp;
-    assert_int_equal(pb_tick(&g_p, &sp), PB_FINISHED);
+    assert_int_equal(pb_step(&g_p, &sp), PB_FINISHED);
     for (int j = 0; j < PB_JOINTS; j++) {
         assert_true(sp.q_deg[j] == last.q_deg[j] && sp.v_deg_s[j] == PB_R(0.0));
     }
@@ -611,12 +611,12 @@ static void test_quick_stop_at_rest(void **state)
     assert_int_equal(pb_quick_stop(&g_p), PB_OK);
     assert_int_equal(pb_free_slots(&g_p), (uint32_t)PB_RING_CAP);
     pb_setpoint_t sp;
-    assert_int_equal(pb_tick(&g_p, &sp), PB_FINISHED);
+    assert_int_equal(pb_step(&g_p, &sp), PB_FINISHED);
     assert_int_equal(sp.tick, 1u);
     for (int j = 0; j < PB_JOINTS; j++) {
         assert_true(sp.q_deg[j] == q0[j] && sp.v_deg_s[j] == PB_R(0.0) && sp.a_deg_s2[j] == PB_R(0.0));
     }
-    assert_int_equal(pb_tick(&g_p, &sp), PB_FINISHED);
+    assert_int_equal(pb_step(&g_p, &sp), PB_FINISHED);
     assert_int_equal(pb_end_stream(&g_p), PB_OK);
     assert_int_equal(pb_push(&g_p, &wp), PB_ERR_STATE);
     assert_int_equal(pb_quick_stop(NULL), PB_ERR_ARG);
@@ -626,7 +626,7 @@ static void test_quick_stop_at_rest(void **state)
     assert_int_equal(pb_end_stream(&g_p), PB_OK);
     int st = PB_RUNNING;
     for (long k = 0; k < 100000 && st != PB_FINISHED; k++) {
-        st = pb_tick(&g_p, &sp);
+        st = pb_step(&g_p, &sp);
     }
     assert_int_equal(st, PB_FINISHED);
     assert_true(sp.q_deg[0] == PB_R(30.0));

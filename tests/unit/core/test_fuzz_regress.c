@@ -126,8 +126,18 @@ static void test_subnormal_speed_is_range(void **state)
     }
     wp.speed_deg_s = 1.9762625833649862e-323; /* the segment would never end */
     assert_int_equal(pb_push(&p, &wp), PB_OK);
-    assert_int_equal(pb_end_stream(&p), PB_ERR_RANGE); /* was PB_ERR_INTERNAL */
-    assert_int_equal(p.ended, 0); /* refused: the stream stays open */
+    /* Issue 13: only the next segment is planned (planner.h T2), so the
+     * second segment is planned once the first runs, by pb_service; its
+     * failure is then the tick's when it is due: PB_ERR_RANGE, never
+     * PB_ERR_INTERNAL (was PB_ERR_INTERNAL at pb_end_stream). */
+    assert_int_equal(pb_end_stream(&p), PB_OK);
+    pb_setpoint_t sp;
+    int rc = PB_RUNNING;
+    for (long t = 0; t < 100000 && rc >= 0; t++) {
+        rc = pb_step(&p, &sp);
+    }
+    assert_int_equal(rc, PB_ERR_RANGE);
+    assert_int_equal(pb_service(&p), PB_ERR_RANGE);
 #else
     skip(); /* 1e-323 is 0 in float */
 #endif

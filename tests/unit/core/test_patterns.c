@@ -66,7 +66,7 @@ static void run_pattern(int a, int b, int c)
     int reached = 0;
     while (reached < 3) {
         const uint32_t before = pb_free_slots(&p);
-        assert_true(pb_tick(&p, &sp) >= 0);
+        assert_true(pb_step(&p, &sp) >= 0);
         if (pb_free_slots(&p) > before) {
             reached++;
             v_at[reached] = (double)sp.v_deg_s[0];

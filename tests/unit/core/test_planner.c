@@ -117,10 +117,10 @@ static void test_push_refusals_change_nothing(void **state)
     /* after the end of the stream */
     assert_int_equal(pb_end_stream(&g_p), PB_OK);
     pb_setpoint_t sp;
-    assert_int_equal(pb_tick(&g_p, &sp), PB_RUNNING);
+    assert_int_equal(pb_step(&g_p, &sp), PB_RUNNING);
     assert_int_equal(pb_push(&g_p, &wp), PB_ERR_STATE);
     assert_int_equal(pb_tick(NULL, &sp), PB_ERR_ARG);
-    assert_int_equal(pb_tick(&g_p, NULL), PB_ERR_ARG);
+    assert_int_equal(pb_step(&g_p, NULL), PB_ERR_ARG);
 }
 
 /* A segment longer than 2^31 ticks (0.001 deg/s over 170 deg at 20 kHz):
@@ -157,7 +157,7 @@ static void test_end_stream_refusal_changes_nothing(void **state)
     /* A tick must plan it too (R5, starved): it fails the same way, and the
      * app faults (PLANNER_ERROR) while the joints are still at rest. */
     pb_setpoint_t sp;
-    assert_int_equal(pb_tick(&g_p, &sp), PB_ERR_RANGE);
+    assert_int_equal(pb_step(&g_p, &sp), PB_ERR_RANGE);
 }
 
 static void test_shared_vectors(void **state)
@@ -228,7 +228,7 @@ static void test_fig5(void **state)
     double v_at_5 = -1.0;
     do {
         const uint32_t before = pb_free_slots(&g_p);
-        status = pb_tick(&g_p, &sp);
+        status = pb_step(&g_p, &sp);
         assert_true(status >= 0);
         if (pb_free_slots(&g_p) > before && ++reached == 1) {
             PBT_NEAR(sp.q_deg[0], 5.0, 0.0);
@@ -284,7 +284,7 @@ static void test_starved_rest_and_resume(void **state)
     assert_int_equal(pb_init(&g_p, &cfg, zero_q), PB_OK);
     pb_setpoint_t sp;
     /* nothing pushed yet: at rest, starved */
-    assert_int_equal(pb_tick(&g_p, &sp), PB_STARVED);
+    assert_int_equal(pb_step(&g_p, &sp), PB_STARVED);
     PBT_NEAR(sp.q_deg[0], 0.0, 0.0);
     pb_real_t q[PB_JOINTS] = {0};
     q[0] = PB_R(5.0);
@@ -299,7 +299,7 @@ static void test_starved_rest_and_resume(void **state)
     int reached = 0;
     for (int i = 0; i < 5000; i++) {
         const uint32_t before = pb_free_slots(&g_p);
-        status = pb_tick(&g_p, &sp);
+        status = pb_step(&g_p, &sp);
         assert_true(status == PB_RUNNING || status == PB_STARVED);
         if (pb_free_slots(&g_p) > before && ++reached == 1) {
             v5 = (double)sp.v_deg_s[0];
@@ -322,7 +322,7 @@ static void test_starved_rest_and_resume(void **state)
     pb_setpoint_t prev = sp;
     long n = 0;
     do {
-        status = pb_tick(&g_p, &sp);
+        status = pb_step(&g_p, &sp);
         assert_true(status >= 0);
         assert_true((double)sp.q_deg[0] >= (double)prev.q_deg[0]);
         assert_true(fabs((double)(sp.a_deg_s2[0] - prev.a_deg_s2[0])) <= 10.0 + 1e-6);
@@ -363,7 +363,7 @@ static void test_starved_then_more_while_moving(void **state)
         }
         const uint32_t before = pb_free_slots(&g_p);
         pb_setpoint_t sp;
-        status = pb_tick(&g_p, &sp);
+        status = pb_step(&g_p, &sp);
         assert_true(status >= 0);
         const int reached = pb_free_slots(&g_p) > before;
         if (reached && v_at_1 < 0.0) {
@@ -381,18 +381,18 @@ static void test_starved_then_more_while_moving(void **state)
 }
 
 /// The RAM budget of issue 10: one planner of the float build with 4 joints
-/// and the default 32 slots fits in 4,096 bytes, a slot in ~100 bytes
-/// (planner.h: compact slots, the per-tick data only for the running
-/// segment, the brakes sharing its memory). Other builds print their sizes.
+/// and the default 32 slots fits in 4,096 bytes (issue 13: slots hold only
+/// the waypoint, as only the next segment is planned; the handoff holds the
+/// running segment's pieces and both variants of the next). Other builds
+/// print their sizes.
 static void test_planner_ram(void **state)
 {
     (void)state;
-    printf("planner RAM: %zu bytes (%d joints, %d slots of %zu bytes, %s; running segment / "
+    printf("planner RAM: %zu bytes (%d joints, %d slots of %zu bytes, %s; handoff %zu, "
            "brakes %zu)\n",
            sizeof(pb_planner_t), (int)PB_JOINTS, (int)PB_RING_CAP, sizeof(pb_slot_t),
-           sizeof(pb_real_t) == sizeof(float) ? "float" : "double", sizeof(pb_live_t));
-    assert_true(sizeof(pb_live_t) == sizeof(pb_run_t[PB_JOINTS]) ||
-                sizeof(pb_live_t) == sizeof(pb_brake_t[PB_JOINTS]));
+           sizeof(pb_real_t) == sizeof(float) ? "float" : "double", sizeof(pb_handoff_t),
+           sizeof(pb_brake_t[PB_JOINTS]));
 #if defined(PB_REAL_FLOAT) && PB_JOINTS == 4 && PB_RING_CAP == 32
     assert_true(sizeof(pb_slot_t) <= 100u);
     assert_true(sizeof(pb_planner_t) <= 4096u);

@@ -68,7 +68,7 @@ static long run_with_stop(const pbt_case_t *c, long stop_tick, int *rest_wp)
         }
         const uint32_t before = pb_free_slots(&g_p);
         pb_setpoint_t sp;
-        const int st = pb_tick(&g_p, &sp);
+        const int st = pb_step(&g_p, &sp);
         assert_true(st >= 0);
         ticks++;
         after += stopped;
@@ -138,7 +138,7 @@ static void test_paper_case_stop_between_segments_and_at_rest(void **state)
     assert_int_equal(pb_init(&g_p, &g_case.cfg, g_case.wp[0]), PB_OK);
     assert_int_equal(pb_stop(&g_p), PB_OK); /* nothing queued, at rest */
     pb_setpoint_t sp;
-    assert_int_equal(pb_tick(&g_p, &sp), PB_FINISHED);
+    assert_int_equal(pb_step(&g_p, &sp), PB_FINISHED);
     assert_true(sp.v_deg_s[0] == PB_R(0.0) && sp.q_deg[0] == g_case.wp[0][0]);
     assert_int_equal(pb_stop(NULL), PB_ERR_ARG);
 }

@@ -776,7 +776,7 @@ static void test_recording_resolution(void **state)
                 assert_int_equal(pb_end_stream(&p), PB_OK);
             }
             pb_setpoint_t sp;
-            status = pb_tick(&p, &sp);
+            status = pb_step(&p, &sp);
             assert_true(status >= 0);
             ticks++;
             uint8_t frames[PB_PROTO_JOINTS][8];
