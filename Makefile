@@ -11,7 +11,7 @@
 #   make all        build, then the STM32F4 image's flash/RAM use and the size
 #                   table (make test and make demo build this)
 #   make test       tools/deps.sh, then in this order: all and the unit-test
-#                   programs, check-unit, check-qemu, check-stm32f4,
+#                   programs, check-unit, check-qemu, check-rt, check-stm32f4,
 #                   fuzz-smoke, lint, check-port, check-vcan, the heap check
 #                   of every firmware object, the codec against the DBC,
 #                   pytest host/tests; stops at the first failing step
@@ -19,6 +19,9 @@
 #                   6 joints, float + 6 joints, ASan/UBSan)        (mk/host.mk)
 #   make check-qemu the Cortex-M4F / M0+ core under QEMU against the host
 #                   double build (docs/qemu.md)                     (mk/qemu.mk)
+#   make check-rt   the application on the Cortex-M4F under QEMU with the
+#                   tick as a timer interrupt: no tick late, the host float
+#                   build's setpoints (issue 13, docs/qemu.md)      (mk/qemu.mk)
 #   make check-stm32f4  the board port's arithmetic on the host, the image's
 #                   vector table and sections, its worst-case stack
 #                                                              (mk/stm32f4.mk)
@@ -81,6 +84,7 @@ test:
 	$(MAKE) --no-print-directory all unit-bins
 	$(MAKE) --no-print-directory check-unit
 	$(MAKE) --no-print-directory check-qemu
+	$(MAKE) --no-print-directory check-rt
 	$(MAKE) --no-print-directory check-stm32f4
 	$(MAKE) --no-print-directory fuzz-smoke
 	$(MAKE) --no-print-directory lint

@@ -9,6 +9,10 @@
 #   make qemu-images  build/qemu/<target>/parablend-qemu.elf
 #   make check-qemu   compare them with the host double build (part of make test)
 #   make qemu-bench   instructions per tick / push under QEMU -icount (make bench)
+#   make check-rt     the real application (app + core, fake port) on the
+#                     Cortex-M4F with a CMSDK timer interrupt as the tick
+#                     context, -icount: no tick late, the host float
+#                     planner's setpoints (issue 13; part of make test)
 # The Cortex-M4F image runs on mps2-an386 (Cortex-M4 with FPU); QEMU has no
 # Cortex-M0+ board, so the Cortex-M0+ image (ARMv6-M code) runs on
 # mps2-an385's Cortex-M3 (ARMv7-M executes ARMv6-M code).
@@ -34,7 +38,7 @@ $(QEMU_VECTORS): tests/qemu/gen_vectors.py $(QEMU_CASES) $(wildcard tests/vector
 # vectors) with the target's flags and WARN, its startup.S, linked with the
 # target's core objects (firmware/core only).
 define QEMU_IMAGE
-$(call compile_rule,$(QEMU_DIR)/$(1),tests/qemu,$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu,check-cross-$(1))
+$(call compile_rule,$(QEMU_DIR)/$(1),tests/qemu,$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu -Itests/support,check-cross-$(1))
 
 $(call compile_rule,$(QEMU_DIR)/$(1),$(QEMU_DIR),$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu,check-cross-$(1))
 
@@ -44,15 +48,35 @@ $(QEMU_DIR)/$(1)/startup_s.o: tests/qemu/startup.S $$(MAKEFILE_DEPS) | check-cro
 	$$($(1)_PREFIX)gcc $$($(1)_FLAGS) -c $$< -o $$@
 
 $(QEMU_DIR)/$(1)/parablend-qemu.elf: $(QEMU_DIR)/$(1)/startup_s.o $(QEMU_DIR)/$(1)/startup.o \
-        $(QEMU_DIR)/$(1)/main.o $(QEMU_DIR)/$(1)/pbq_vectors.o $$($(1)_CORE_OBJS) $(QEMU_LDSCRIPT)
+        $(QEMU_DIR)/$(1)/main.o $(QEMU_DIR)/$(1)/pbq_rows.o $(QEMU_DIR)/$(1)/pbq_vectors.o \
+        $$($(1)_CORE_OBJS) $(QEMU_LDSCRIPT)
 	$$($(1)_PREFIX)gcc $$($(1)_FLAGS) --specs=rdimon.specs -nostartfiles -T $(QEMU_LDSCRIPT) \
 	    -Wl,--gc-sections -Wl,-Map=$$(@:.elf=.map) -o $$@ $$(filter %.o,$$^) -lm
 endef
 
 $(foreach t,$(QEMU_TARGETS),$(eval $(call QEMU_IMAGE,$(t))))
 
-.PHONY: qemu-images check-qemu qemu-bench
-qemu-images: $(QEMU_IMAGES)
+# check-rt's image (tests/qemu/rt_main.c): the same start-up, the fake port
+# of tests/support, and the whole cortex-m4f firmware library (core, codec,
+# app), as a board image links it.
+QEMU_RT_ELF := $(QEMU_DIR)/rt/parablend-rt.elf
+QEMU_M4F    := $(QEMU_DIR)/cortex-m4f
+$(eval $(call compile_rule,$(QEMU_M4F)/support,tests/support,$$(cortex-m4f_PREFIX)gcc,$$(cortex-m4f_FLAGS),,check-cross-cortex-m4f))
+
+$(QEMU_RT_ELF): $(QEMU_M4F)/startup_s.o $(QEMU_M4F)/startup.o $(QEMU_M4F)/rt_main.o $(QEMU_M4F)/pbq_rows.o \
+        $(QEMU_M4F)/pbq_vectors.o $(QEMU_M4F)/support/fake_port.o $(QEMU_M4F)/support/host_frames.o \
+        $(cortex-m4f_LIB) $(QEMU_LDSCRIPT)
+	@mkdir -p $(@D)
+	$(cortex-m4f_PREFIX)gcc $(cortex-m4f_FLAGS) --specs=rdimon.specs -nostartfiles -T $(QEMU_LDSCRIPT) \
+	    -Wl,--gc-sections -Wl,-Map=$(@:.elf=.map) -o $@ $(filter %.o,$^) $(cortex-m4f_LIB) -lm
+
+.PHONY: qemu-images check-qemu qemu-bench check-rt
+qemu-images: $(QEMU_IMAGES) $(QEMU_RT_ELF)
+
+check-rt: $(QEMU_RT_ELF) $(PLAN_FLOAT_BIN)
+	@$(call need_tool,$(QEMU_ARM))
+	python3 tests/qemu/run_qemu.py rt --qemu $(QEMU_ARM) --plan-float $(PLAN_FLOAT_BIN) \
+	    --cases tests/qemu/cases.csv --image rt:mps2-an386:$(QEMU_RT_ELF)
 
 check-qemu: qemu-images $(PLAN_BIN) $(PLAN_FLOAT_BIN)
 	@$(call need_tool,$(QEMU_ARM))

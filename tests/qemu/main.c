@@ -68,45 +68,6 @@ static pb_waypoint_t waypoint_of(const pbq_wp_t *w)
     return wp;
 }
 
-/* ---- output rows ------------------------------------------------------- */
-
-static char *put_hex(char *p, pb_real_t x)
-{
-    static const char digits[] = "0123456789abcdef";
-    uint32_t w;
-    memcpy(&w, &x, sizeof w);
-    *p++ = ',';
-    for (int s = 28; s >= 0; s -= 4) {
-        *p++ = digits[(w >> (unsigned)s) & 0xFu];
-    }
-    return p;
-}
-
-static void put_row(uint32_t tick, const pb_real_t *q, const pb_real_t *v, const pb_real_t *a)
-{
-    char line[16 + 3 * PB_JOINTS * 9 + 2];
-    char *p = line + 10;
-    char *d = p;
-    do { /* the tick in decimal, written backwards from line + 10 */
-        *--d = (char)('0' + tick % 10u);
-        tick /= 10u;
-    } while (tick != 0u);
-    const size_t lead = (size_t)(p - d);
-    memmove(line, d, lead);
-    p = line + lead;
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, q[j]);
-    }
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, v[j]);
-    }
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, a[j]);
-    }
-    *p++ = '\n';
-    fwrite(line, 1, (size_t)(p - line), stdout);
-}
-
 static int tick_out(const char *name, int *status, uint32_t *ticks)
 {
     pb_setpoint_t sp;
@@ -118,7 +79,7 @@ static int tick_out(const char *name, int *status, uint32_t *ticks)
     }
     *status = rc;
     (*ticks)++;
-    put_row(sp.tick, sp.q_deg, sp.v_deg_s, sp.a_deg_s2);
+    pbq_put_row(sp.tick, sp.q_deg, sp.v_deg_s, sp.a_deg_s2);
     if (pb_free_slots(&g_planner) > free_before) {
         printf("wp,%lu\n", (unsigned long)sp.tick); /* a segment ended: its waypoint */
     }
@@ -137,7 +98,7 @@ static int plan_case(const pbq_case_t *c)
         return -1;
     }
     const pb_real_t zero[PB_JOINTS] = {PB_R(0.0)};
-    put_row(0u, c->wp[0].q_deg, zero, zero);
+    pbq_put_row(0u, c->wp[0].q_deg, zero, zero);
     int status = PB_RUNNING;
     uint32_t ticks = 0u;
     for (uint32_t i = 1u; i < c->n_wp; i++) {

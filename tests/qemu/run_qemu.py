@@ -3,6 +3,9 @@
 
     run_qemu.py check --plan build/host/parablend-plan --image NAME:MACHINE:ELF ...
     run_qemu.py bench --image NAME:MACHINE:ELF ... [--out build/bench]
+    run_qemu.py rt --plan-float build/host-float/parablend-plan --image rt:mps2-an386:ELF
+
+rt (make check-rt, issue 13): see rt() and tests/qemu/rt_main.c.
 
 check (make check-qemu): every image (tests/qemu/main.c: the float core built
 for its target) plans every case of tests/vectors/cases.csv under
@@ -452,10 +455,114 @@ def bench(args):
               "below the bench loop" % (elf, flash, core_flash, ram, core_ram, planner, stack))
 
 
+# check-rt (rt_main.c): the stream, the core's MHz and rate it emulates.
+RT_CASE = "stream40_jerk"
+RT_MHZ = 180.0
+
+
+def wire_waypoints(src, dst):
+    """The waypoint file src as the device decodes it from its WAYPOINT
+    frames (rt_main.c sends lround(q * 1e4) and lround(speed * 100) of the
+    float values; the codec decodes in float: (float)raw * 0.0001f), written
+    to dst exactly, so the host planner plans the very waypoints the device
+    plans."""
+    f32 = lambda x: struct.unpack("f", struct.pack("f", x))[0]
+    near = lambda x: int(math.copysign(math.floor(abs(x) + 0.5), x))
+    with open(src, newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
+    head = [c.strip() for c in rows[0]]
+    cols = [head.index("q%d" % (j + 1)) for j in range(4)]
+    sc = head.index("speed") if "speed" in head else None
+    out = ["q1,q2,q3,q4,speed"]
+    for r in rows[1:]:
+        q = [f32(f32(near(f32(float(r[c])) * 1e4)) * f32(1e-4)) for c in cols]
+        sp = r[sc].strip() if sc is not None and sc < len(r) else ""
+        if sp:
+            sp = repr(f32(f32(near(f32(float(sp)) * 100.0)) * f32(0.01)))
+        out.append(",".join(repr(x) for x in q) + "," + sp)
+    with open(dst, "w", encoding="utf-8") as f:
+        f.write("\n".join(out) + "\n")
+
+
+def rt(args):
+    """check-rt: the app on the Cortex-M4F with the tick as a timer interrupt
+    (tests/qemu/rt_main.c, -icount shift=2, sleep=off: deterministic, idle
+    time skipped). Fails unless no tick was late and every setpoint is the
+    host float build's, bit for bit, tick for tick."""
+    name, machine, elf = parse_image(args.image[0])
+    if not os.path.isfile(elf):
+        die("%s not built (make qemu-images)" % elf)
+    if not args.plan_float:
+        die("rt needs --plan-float")
+    case = next((c for c in read_cases(args.cases) if c["name"] == RT_CASE), None)
+    if case is None:
+        die("no case %s in %s" % (RT_CASE, ", ".join(args.cases)))
+    cmd = [args.qemu, "-M", machine, "-nographic", "-monitor", "none", "-serial", "none",
+           "-icount", "shift=2,sleep=off", "-semihosting-config", "enable=on,target=native",
+           "-kernel", elf]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, text=True)
+    out = finish_qemu(name, proc)
+    unpack = struct.Struct(">f").unpack
+    row = re.compile(r"[0-9]+(,[0-9a-f]{8}){12}")
+    ticks, rows, stats, calib, end = [], [], None, None, None
+    for line in out.splitlines():
+        f = line.split(",")
+        if row.fullmatch(line):
+            ticks.append(int(f[0]))
+            rows.append([unpack(bytes.fromhex(h))[0] for h in f[1:]])
+        elif f[0] == "calib":
+            calib = int(f[1]) / int(f[2])  # instructions a counter count
+        elif f[0] == "rt":
+            stats = [int(x) for x in f[1:]]
+        elif f[0] == "end":
+            end = int(f[2])
+    if stats is None or calib is None or end is None:
+        die("%s: no summary in the output (lost output?)" % name)
+    n, late, worst, plan_c, run_c, tick_c, frames, lost = stats
+    wire = os.path.join(os.path.dirname(elf), "wire.csv")
+    wire_waypoints(os.path.join(case["dir"], case["file"]), wire)
+    hticks, hrows = host_plan(args.plan_float, os.path.dirname(wire),
+                              dict(case, file=os.path.basename(wire)))
+    to_f32 = struct.Struct("f")
+    problems = []
+    if lost:
+        problems.append("%d setpoint rows lost (the harness's ring)" % lost)
+    if ticks != hticks[1:] or n != len(ticks):
+        problems.append("ticks 1..%d of the host float build, the image gave %d (%d counted)"
+                        % (hticks[-1], len(ticks), n))
+    else:
+        differ = 0
+        for k, (hr, ir) in enumerate(zip(hrows[1:], rows)):
+            if [to_f32.unpack(to_f32.pack(h))[0] for h in hr] != ir:
+                if not differ:
+                    problems.append("tick %d differs from the host float build" % ticks[k])
+                differ += 1
+        if differ:
+            problems.append("%d of %d ticks differ" % (differ, len(rows)))
+    if late:
+        problems.append("%d ticks late" % late)
+    if end != 5:  # PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE
+        problems.append("the device ended in state %d, not FINISHED" % end)
+    worst_i = worst * calib
+    print("check-rt: %s on %s, %s (%d waypoints) as CAN frames, tick = DUALTIMER interrupt "
+          "every %.0f instructions (%.0f MHz, %s Hz); planning %d instructions, tick context %d, "
+          "in %d instructions of run; most frames in one poll %d"
+          % (name, machine, RT_CASE, len(read_waypoints(os.path.join(case["dir"], case["file"]))),
+             RT_MHZ * 1e6 / float(case["rate"]), RT_MHZ, case["rate"], plan_c * calib,
+             tick_c * calib, run_c * calib, frames))
+    print("check-rt: setpoints %s" % ("bit-identical with the host float build (%d ticks)"
+                                      % len(rows) if not problems else "; ".join(problems)))
+    print("check-rt: %d ticks, %d late, worst tick %.0f instructions from interrupt to setpoint "
+          "ready, planning %.2f%% of the CPU" % (n, late, worst_i, 100.0 * plan_c / run_c))
+    if problems:
+        sys.exit(1)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=("check", "bench"))
+    ap.add_argument("mode", choices=("check", "bench", "rt"))
     ap.add_argument("--image", action="append", required=True, help="NAME:MACHINE:ELF")
     ap.add_argument("--qemu", default="qemu-system-arm")
     ap.add_argument("--plan", default="build/host/parablend-plan")
@@ -472,7 +579,7 @@ def main():
     if not args.cases:
         args.cases = ["tests/vectors/cases.csv", "tests/qemu/cases.csv"]
     os.chdir(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-    (check if args.mode == "check" else bench)(args)
+    {"check": check, "bench": bench, "rt": rt}[args.mode](args)
 
 
 if __name__ == "__main__":

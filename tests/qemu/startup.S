@@ -26,6 +26,15 @@ pbq_vector_table:
     .word 0                 /* reserved */
     .word pbq_fault         /* PendSV */
     .word pbq_fault         /* SysTick */
+    /* External interrupts 0..10: only the CMSDK timers of the MPS2 boards
+     * (IRQ 8 TIMER0, IRQ 9 TIMER1, IRQ 10 DUALTIMER) may be used, by the check-rt image
+     * (rt_main.c); the other images never enable an interrupt. */
+    .rept 8
+    .word pbq_fault
+    .endr
+    .word pbq_timer0_irq    /* IRQ 8: CMSDK APB TIMER0 (startup.c: weak, pbq_fault) */
+    .word pbq_timer1_irq    /* IRQ 9: CMSDK APB TIMER1 (startup.c: weak, pbq_fault) */
+    .word pbq_dualtimer_irq /* IRQ 10: CMSDK APB DUALTIMER (startup.c: weak, pbq_fault) */
 
     .text
     .align 1

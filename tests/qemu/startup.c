@@ -18,6 +18,11 @@ void _init(void);
 void _fini(void);
 void pbq_start(void);
 void pbq_fault(void);
+/* IRQ 8, 9 and 10 (CMSDK TIMER0, TIMER1, DUALTIMER): a fault, unless an image
+ * defines them (rt_main.c). */
+void pbq_timer0_irq(void) __attribute__((weak, alias("pbq_fault")));
+void pbq_timer1_irq(void) __attribute__((weak, alias("pbq_fault")));
+void pbq_dualtimer_irq(void) __attribute__((weak, alias("pbq_fault")));
 int main(void);
 
 /* Called by __libc_init_array / __libc_fini_array; nothing to do here. */
