@@ -32,7 +32,7 @@
 /// per motion tick (tick, then q, v, a of the 4 joints as hex floats, the
 /// format of main.c); end,rt,<final state>; rt,<ticks>,<late>,<worst
 /// latency counts>,<planning counts>,<run counts>,<tick-context counts>,
-/// <most frames in one poll>; done,1. tests/qemu/run_qemu.py rt checks it.
+/// <most frames in one poll>,<rows lost>,<longest poll counts>; done,1. tests/qemu/run_qemu.py rt checks it.
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -331,7 +331,7 @@ int main(void)
     printf("case,rt\n");
 
     const uint32_t run0 = PBQ_COUNTER;
-    uint32_t plan_counts = 0u, most_frames = 0u;
+    uint32_t plan_counts = 0u, most_frames = 0u, longest_poll = 0u;
     int eos = 0, state = pb_app_state(&g_app);
     while (state != PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE &&
            state != PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE) {
@@ -348,7 +348,11 @@ int main(void)
         }
         const uint32_t p0 = PBQ_COUNTER, i0 = g_isr_counts;
         const int n = pb_app_poll(&g_app);
-        plan_counts += (PBQ_COUNTER - p0) - (g_isr_counts - i0);
+        const uint32_t poll_counts = (PBQ_COUNTER - p0) - (g_isr_counts - i0);
+        plan_counts += poll_counts;
+        if (poll_counts > longest_poll) {
+            longest_poll = poll_counts;
+        }
         if (n > 0 && (uint32_t)n > most_frames) {
             most_frames = (uint32_t)n;
         }
@@ -365,9 +369,10 @@ int main(void)
     PBQ_T1_CTRL = 0u;
     drain_rows();
     printf("end,rt,%d\n", state);
-    printf("rt,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu\n", (unsigned long)g_ticks, (unsigned long)g_late,
+    printf("rt,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu\n", (unsigned long)g_ticks, (unsigned long)g_late,
            (unsigned long)g_worst, (unsigned long)plan_counts, (unsigned long)run,
-           (unsigned long)g_isr_counts, (unsigned long)most_frames, (unsigned long)g_row_lost);
+           (unsigned long)g_isr_counts, (unsigned long)most_frames, (unsigned long)g_row_lost,
+           (unsigned long)longest_poll);
     printf("done,1\n");
     return state == PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE ? 0 : 1;
 }

@@ -519,7 +519,7 @@ def rt(args):
             end = int(f[2])
     if stats is None or calib is None or end is None:
         die("%s: no summary in the output (lost output?)" % name)
-    n, late, worst, plan_c, run_c, tick_c, frames, lost = stats
+    n, late, worst, plan_c, run_c, tick_c, frames, lost, longest = stats
     wire = os.path.join(os.path.dirname(elf), "wire.csv")
     wire_waypoints(os.path.join(case["dir"], case["file"]), wire)
     hticks, hrows = host_plan(args.plan_float, os.path.dirname(wire),
@@ -547,10 +547,11 @@ def rt(args):
     worst_i = worst * calib
     print("check-rt: %s on %s, %s (%d waypoints) as CAN frames, tick = DUALTIMER interrupt "
           "every %.0f instructions (%.0f MHz, %s Hz); planning %d instructions, tick context %d, "
-          "in %d instructions of run; most frames in one poll %d"
+          "in %d instructions of run; most frames in one poll %d, the longest poll %d instructions "
+          "(the interrupts in it not counted)"
           % (name, machine, RT_CASE, len(read_waypoints(os.path.join(case["dir"], case["file"]))),
              RT_MHZ * 1e6 / float(case["rate"]), RT_MHZ, case["rate"], plan_c * calib,
-             tick_c * calib, run_c * calib, frames))
+             tick_c * calib, run_c * calib, frames, longest * calib))
     print("check-rt: setpoints %s" % ("bit-identical with the host float build (%d ticks)"
                                       % len(rows) if not problems else "; ".join(problems)))
     print("check-rt: %d ticks, %d late, worst tick %.0f instructions from interrupt to setpoint "
