@@ -76,3 +76,28 @@ void pb_ho_ack(volatile uint32_t *ack, uint32_t req)
     PB_BARRIER(); /* H4: the answer before the acknowledgement */
     *ack = req;
 }
+
+void pb_ho_write_begin(pb_handoff_t *h)
+{
+    h->sp_seq = h->sp_seq + 1u;
+    PB_BARRIER();
+}
+
+void pb_ho_write_end(pb_handoff_t *h)
+{
+    PB_BARRIER();
+    h->sp_seq = h->sp_seq + 1u;
+}
+
+uint32_t pb_ho_read_begin(const pb_handoff_t *h)
+{
+    const uint32_t seq = h->sp_seq;
+    PB_BARRIER();
+    return seq;
+}
+
+int pb_ho_read_ok(const pb_handoff_t *h, uint32_t seq)
+{
+    PB_BARRIER();
+    return (seq & 1u) == 0u && h->sp_seq == seq;
+}

@@ -560,20 +560,15 @@ static int post_brakes(pb_planner_t *p)
         p->pushed = p->wp_n;
         return PB_OK;
     }
-    const uint32_t seq = h->sp_seq;
-    if ((seq & 1u) != 0u) {
-        return PB_OK; /* a setpoint is being written: next time */
-    }
-    PB_BARRIER();
+    const uint32_t seq = pb_ho_read_begin(h);
     pb_real_t q[PB_JOINTS], v[PB_JOINTS], a[PB_JOINTS];
     for (int j = 0; j < PB_JOINTS; j++) {
         q[j] = p->pos_deg[j];
         v[j] = p->vel_deg_s[j];
         a[j] = p->acc_deg_s2[j];
     }
-    PB_BARRIER();
-    if (h->sp_seq != seq) {
-        return PB_OK; /* torn by a tick: next time */
+    if (!pb_ho_read_ok(h, seq)) {
+        return PB_OK; /* being written, or torn by a tick: next time (pb_service) */
     }
     const uint32_t m = p->cfg.min_ramp_ticks > 2u ? p->cfg.min_ramp_ticks : 2u;
     const pb_real_t t_ramp = (pb_real_t)m * p->dt_s;
@@ -787,12 +782,9 @@ int pb_tick(pb_planner_t *p, pb_setpoint_t *out)
             return rc;
         }
     }
-    pb_handoff_t *h = &p->ho;
-    h->sp_seq = h->sp_seq + 1u; /* odd: the setpoint state is being written */
-    PB_BARRIER();
+    pb_ho_write_begin(&p->ho); /* the setpoint state is being written */
     const int rc = tick_body(p, out);
-    PB_BARRIER();
-    h->sp_seq = h->sp_seq + 1u;
+    pb_ho_write_end(&p->ho);
     return rc;
 }
 

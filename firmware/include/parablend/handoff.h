@@ -41,8 +41,9 @@
 /// on Arm (Cortex-M) `dmb`, which orders the memory accesses of the CPU and
 /// is the CMSIS __DMB(); with GCC/Clang elsewhere (Linux hosts, RISC-V)
 /// __sync_synchronize(), a full hardware fence that is also a compiler
-/// barrier. A port may define its own PB_BARRIER before including this
-/// header (-DPB_BARRIER=...). The shared fields are volatile so that the
+/// barrier; with another compiler the port supplies pb_port_barrier(). A
+/// port may define its own PB_BARRIER before including this header
+/// (-DPB_BARRIER=...). The shared fields are volatile so that the
 /// compiler reloads them in a loop; the barrier orders them against the
 /// non-volatile buffers.
 ///
@@ -59,7 +60,10 @@
 #elif defined(__GNUC__)
 #define PB_BARRIER() __sync_synchronize()
 #else
-#error "define PB_BARRIER() for this compiler (handoff.h)"
+/* Another compiler: the port supplies the fence as a function (which is a
+ * compiler barrier too, being opaque). */
+void pb_port_barrier(void);
+#define PB_BARRIER() pb_port_barrier()
 #endif
 #endif
 
@@ -135,5 +139,18 @@ const pb_prep_t *pb_ho_start(pb_handoff_t *h, int v, uint32_t seg);
 
 /// Acknowledges a command (H4).
 void pb_ho_ack(volatile uint32_t *ack, uint32_t req);
+
+/* The last setpoint's seqlock (sp_seq): the tick writes its state between
+ * pb_ho_write_begin and pb_ho_write_end; the planning side copies it between
+ * pb_ho_read_begin and pb_ho_read_ok, and uses the copy only if that says 1. */
+
+/// Tick: sp_seq odd, then a barrier.
+void pb_ho_write_begin(pb_handoff_t *h);
+/// Tick: a barrier, then sp_seq even again.
+void pb_ho_write_end(pb_handoff_t *h);
+/// Planning: the sequence to copy under (odd: being written, try later), then a barrier.
+uint32_t pb_ho_read_begin(const pb_handoff_t *h);
+/// Planning: a barrier, then 1 if no write began since pb_ho_read_begin gave seq (even).
+int pb_ho_read_ok(const pb_handoff_t *h, uint32_t seq);
 
 #endif

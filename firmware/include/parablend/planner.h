@@ -208,7 +208,9 @@ int pb_end_stream(pb_planner_t *p);
 /// is dropped (pb_free_slots() grows), and the stream is ended (pb_tick()
 /// then gives PB_FINISHED at rest). At rest or between segments at rest it
 /// finishes where it is. PB_ERR_RANGE / PB_ERR_INTERNAL if the stop segment
-/// cannot be planned; on any error nothing changes.
+/// cannot be planned; on any error nothing changes. Posted (T3): the tick
+/// takes it at its next boundary; the stop segment is the next segment's
+/// to-rest variant, already planned (T2).
 int pb_stop(pb_planner_t *p);
 
 /// Quick stop: every joint comes to rest as fast as its limits allow, from
@@ -224,6 +226,9 @@ int pb_stop(pb_planner_t *p);
 /// until every joint is at rest, PB_FINISHED on that tick and after it
 /// (holding the position). Again while braking: no change. At rest it
 /// finishes where it is. pb_init() starts anew as usual. PB_ERR_ARG for NULL.
+/// Posted (T3): the brakes are planned here from the last setpoint (read
+/// under the handoff's seqlock) and the tick takes them at its next boundary
+/// if no setpoint came since; else pb_service() plans them again.
 int pb_quick_stop(pb_planner_t *p);
 
 /// Free slots for pb_push().

@@ -1497,6 +1497,75 @@ static void test_seq_wraps_in_a_100000_waypoint_stream(void **state)
            (int)N / 65536, syncs);
 }
 
+/* Issue 13, app.h C17: the tick context (pb_app_on_timer) reads no frame
+ * and plans nothing, and the planning context (pb_app_poll) plans only
+ * with the tick let in: a lock hook records the planner's plan count when
+ * the tick is held off, the unlock hook checks that it did not change. */
+static void heartbeat_frame(void)
+{
+    struct parablend_can_heartbeat_t m = {0u, PB_PROTO_VERSION};
+    uint8_t d[8];
+    assert_int_equal(parablend_can_heartbeat_pack(d, &m, 8), PARABLEND_CAN_HEARTBEAT_LENGTH);
+    host_send(ID(HEARTBEAT), d, PARABLEND_CAN_HEARTBEAT_LENGTH);
+}
+
+static int g_locked, g_lock_plans_bad;
+static uint32_t g_lock_plans;
+
+static void test_lock(void *ctx)
+{
+    (void)ctx;
+    assert_false(g_locked); /* never nested */
+    g_locked = 1;
+    g_lock_plans = app.pl.plans_total;
+}
+
+static void test_unlock(void *ctx)
+{
+    (void)ctx;
+    if (g_locked && app.pl.plans_total != g_lock_plans) {
+        g_lock_plans_bad++;
+    }
+    g_locked = 0;
+}
+
+static void test_two_contexts(void **state)
+{
+    (void)state;
+    app.port.tick_lock = test_lock;
+    app.port.tick_unlock = test_unlock;
+    to_ready();
+    for (uint16_t k = 1; k <= 20; k++) {
+        waypoint_deg(k, 2.0 * k, -1.0 * k, 0.5 * k, 0.0); /* one direction: passed at speed */
+    }
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
+    const uint32_t plans0 = app.pl.plans_total;
+    assert_true(poll() > 60); /* 60 waypoint frames, END_STREAM, START: one burst */
+    assert_true(app.pl.plans_total > plans0); /* the poll planned ... */
+    assert_false(g_locked);
+    assert_int_equal(g_lock_plans_bad, 0);    /* ... never with the tick held off */
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    long ticks = 0;
+    while (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE && ticks < 200000) {
+        if (ticks % 50 == 0) {
+            heartbeat_frame();           /* a frame waits in RX ... */
+        }
+        fk.recvs = 0u;
+        const uint32_t p0 = app.pl.plans_total;
+        assert_int_equal(pb_app_on_timer(&app, 1u, 0u), PB_OK);
+        assert_int_equal(fk.recvs, 0u);   /* ... the tick context reads none */
+        assert_int_equal(app.pl.plans_total, p0); /* and plans nothing */
+        ticks++;
+        if (ticks % 7 == 0) {
+            (void)poll();                /* the planning context, now and then */
+            assert_int_equal(g_lock_plans_bad, 0);
+        }
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    assert_int_equal(app.reached_seq, 20);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1528,6 +1597,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_end_stream_resent, setup, teardown),
         cmocka_unit_test_setup_teardown(test_foreign_part_keeps_the_partial, setup, teardown),
         cmocka_unit_test_setup_teardown(test_seq_wraps_in_a_100000_waypoint_stream, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_two_contexts, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -192,10 +192,72 @@ static void test_bounded_plans_per_call(void **state)
            (unsigned)b.push, (unsigned)b.end, (unsigned)b.stop);
 }
 
+/* The tick never plans (planner.h T1, T4): a stream whose waypoints are
+ * passed at speed, ticked with pb_tick alone, gets PB_ERR_LATE at every
+ * segment boundary (the next segment is not prepared), and that refusal
+ * changes nothing: after one pb_service the same tick goes on, and every
+ * setpoint is the one of a run with pb_step (pb_service before each tick),
+ * bit for bit. Without the split (a tick that plans), no tick is refused. */
+#define LATE_WP 6
+#define LATE_MAX_TICKS 20000
+
+static pb_setpoint_t g_ref[LATE_MAX_TICKS];
+
+static void push_line(void)
+{
+    pb_config_t cfg;
+    pb_config_default(&cfg);
+    const pb_real_t q0[PB_JOINTS] = {0};
+    assert_int_equal(pb_init(&g_p, &cfg, q0), PB_OK);
+    for (int k = 1; k <= LATE_WP; k++) {
+        pb_waypoint_t wp = {{0}, PB_R(0.0), (uint32_t)k};
+        wp.q_deg[0] = (pb_real_t)(2 * k); /* one direction: every via passed at speed */
+        assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    }
+    assert_int_equal(pb_end_stream(&g_p), PB_OK);
+}
+
+static void test_tick_without_planning_is_late_not_wrong(void **state)
+{
+    (void)state;
+    push_line();
+    long n_ref = 0;
+    int rc = PB_RUNNING;
+    while (rc != PB_FINISHED) {
+        assert_true(n_ref < LATE_MAX_TICKS);
+        rc = pb_step(&g_p, &g_ref[n_ref++]);
+        assert_true(rc >= 0);
+    }
+    push_line();
+    long n = 0, late = 0;
+    rc = PB_RUNNING;
+    while (rc != PB_FINISHED) {
+        pb_setpoint_t sp;
+        const uint32_t tick0 = g_p.tick, plans0 = g_p.plans_total;
+        rc = pb_tick(&g_p, &sp);
+        assert_int_equal(g_p.plans_total, plans0); /* T1 */
+        if (rc == PB_ERR_LATE) {
+            assert_int_equal(g_p.tick, tick0); /* nothing changed */
+            late++;
+            assert_int_equal(pb_service(&g_p), PB_OK);
+            continue;
+        }
+        assert_true(rc >= 0 && n < n_ref);
+        assert_int_equal(sp.tick, g_ref[n].tick);
+        assert_memory_equal(sp.q_deg, g_ref[n].q_deg, sizeof sp.q_deg);
+        assert_memory_equal(sp.v_deg_s, g_ref[n].v_deg_s, sizeof sp.v_deg_s);
+        assert_memory_equal(sp.a_deg_s2, g_ref[n].a_deg_s2, sizeof sp.a_deg_s2);
+        n++;
+    }
+    assert_int_equal(n, n_ref);
+    assert_int_equal(late, LATE_WP - 1); /* every boundary but the last is at speed */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bounded_plans_per_call),
+        cmocka_unit_test(test_tick_without_planning_is_late_not_wrong),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
