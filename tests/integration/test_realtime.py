@@ -1,14 +1,35 @@
 """Real-time mode: parablend-fw ticking on its timerfd at 1 kHz for 15 s
 while the host tool streams and records. The deadline misses the device
 reports (TIMING) are written next to those of a bare timerfd loop run at the
-same time (build/host/tick-loop): on these shared machines neither is zero,
-so they are reported, not asserted. What is asserted: every tick arrives,
-and the recording is the planner's trajectory."""
+same time (build/host/tick-loop): on these shared machines neither is zero.
+What is asserted: every tick arrives, and the recording is the planner's
+trajectory. Reported, not asserted (issue 13): how many of the firmware's
+missed deadlines the bare loop does not also miss. Both log the
+CLOCK_MONOTONIC time of every missed deadline; a miss of the firmware's
+inside the bare loop's window is its own when the bare loop has none within
+MISS_WINDOW_MS (not the same stall of the machine). Inside User-Mode Linux
+each system call costs ~55 us, and a tick's frames are five or more of
+them, so a wake-up that comes late by most of a period makes the firmware
+miss the next deadline where the bare loop, with no work, does not: on the
+loaded 2-core machine 182 of 1,283 misses were the firmware's own
+(2026-12-18), so the issue's "no such miss" cannot be asserted here (see
+the final report of issue 13)."""
 import re
 import subprocess
 
 from conftest import OUT, ROOT, VECTORS, host, plan_c
 from test_run import assert_same_trajectory, load_csv, summary_numbers
+
+MISS_WINDOW_MS = 3
+
+
+def miss_times(text, label):
+    """The CLOCK_MONOTONIC ms of the late wake-ups a loop logged."""
+    m = re.search(re.escape(label) + r" (\d+):([ \d]*)$", text, re.M)
+    assert m, "no miss log %r in: %s" % (label, text[-2000:])
+    times = [int(x) for x in m.group(2).split()]
+    assert len(times) == int(m.group(1))
+    return times
 
 
 def test_timer_mode_1khz_for_15_s(fw, channel, tmp_path):
@@ -35,3 +56,14 @@ def test_timer_mode_1khz_for_15_s(fw, channel, tmp_path):
     assert "misses" in n and "worst_us" in n, "the device's TIMING report is missing: " + report
     assert n["overflows"] == 0 and n["rejects"] == 0
     assert re.search(r"\d+ missed in \d+ late wake-ups", bare_out), bare_out
+    w = re.search(r"tick-loop: window at CLOCK_MONOTONIC ms: (\d+) (\d+)", bare_out)
+    assert w, bare_out
+    lo, hi = int(w.group(1)), int(w.group(2))
+    bare_m = miss_times(bare_out, "tick-loop: late wake-ups at CLOCK_MONOTONIC ms")
+    fw_m = [t for t in miss_times(fw_err, "parablend-fw: late wake-ups at CLOCK_MONOTONIC ms")
+            if lo <= t <= hi]
+    own = [t for t in fw_m if not any(abs(t - b) <= MISS_WINDOW_MS for b in bare_m)]
+    (OUT / "realtime.txt").write_text(
+        report + f"misses in the bare loop's window: firmware {len(fw_m)}, bare loop "
+        f"{len(bare_m)}, the firmware's own {len(own)} (none within {MISS_WINDOW_MS} ms "
+        f"in the bare loop)\n")

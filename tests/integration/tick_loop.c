@@ -35,6 +35,7 @@ int main(int argc, char **argv)
         return 1;
     }
     const uint64_t want = (uint64_t)rate * (uint64_t)secs;
+    const uint64_t start_ms = t.next_ns / 1000000u;
     while (t.ticks < want) {
         const int64_t n = pb_tick_wait(&t);
         if (n < 0) {
@@ -47,6 +48,10 @@ int main(int argc, char **argv)
            (unsigned long long)t.ticks, rate, (unsigned long long)t.misses,
            (unsigned long long)t.late_waits, (double)t.worst_lat_ns / 1000.0,
            t.waits != 0u ? (double)t.sum_lat_ns / 1000.0 / (double)t.waits : 0.0);
+    /* For the real-time test: when this loop ran, and its late wake-ups. */
+    printf("tick-loop: window at CLOCK_MONOTONIC ms: %llu %llu\n", (unsigned long long)start_ms,
+           (unsigned long long)(t.next_ns / 1000000u));
+    pb_tick_print_misses(&t, "tick-loop: late wake-ups at CLOCK_MONOTONIC ms", stdout);
     pb_tick_close(&t);
     return 0;
 }

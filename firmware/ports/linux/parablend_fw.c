@@ -27,12 +27,58 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "parablend/app.h"
 #include "port_socketcan.h"
 #include "tick_timerfd.h"
 
 static volatile sig_atomic_t g_stop;
+
+/* The poll's time budget (app.h C17, the time after the tick's frames): the
+ * port's can_recv says "no frame" once the next deadline is near, so a burst
+ * is read over several wake-ups instead of running into the next tick. The
+ * frames wait in the socket meanwhile. At least FW_POLL_MIN_FRAMES a poll
+ * are read whatever the time (a late wake-up must not starve the frames:
+ * HEARTBEATs would time out), more than a 1 Mbit/s bus brings in a period. */
+#define FW_POLL_MIN_FRAMES 16u
+
+typedef struct {
+    pb_sc_t *sc;
+    int (*recv)(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len);
+    uint64_t until_ns;   /* CLOCK_MONOTONIC; 0: no budget (lockstep) */
+    unsigned min_left;   /* frames still read whatever the time */
+} fw_budget_t;
+
+static uint64_t mono_now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+static int budget_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
+{
+    fw_budget_t *b = (fw_budget_t *)ctx;
+    if (b->min_left > 0u) {
+        b->min_left--;
+    } else if (b->until_ns != 0u && mono_now_ns() >= b->until_ns) {
+        return 0;
+    }
+    return b->recv(b->sc, id, data, len);
+}
+
+static int budget_send(void *ctx, uint32_t id, const uint8_t *data, uint8_t len);
+static int (*g_send)(void *ctx, uint32_t id, const uint8_t *data, uint8_t len);
+static int budget_send(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    return g_send(((fw_budget_t *)ctx)->sc, id, data, len);
+}
+
+static uint32_t budget_now(void *ctx)
+{
+    return pb_sc_now_us(((fw_budget_t *)ctx)->sc);
+}
 
 static void on_signal(int sig)
 {
@@ -122,6 +168,14 @@ int main(int argc, char **argv)
         return 1;
     }
     pb_sc_port(&sc, &port);
+    static fw_budget_t budget;
+    budget.sc = &sc;
+    budget.recv = port.can_recv;
+    g_send = port.can_send;
+    port.ctx = &budget;
+    port.can_recv = budget_recv;
+    port.can_send = budget_send;
+    port.now_us = budget_now;
     if (pb_app_init(&app, &port, base) != PB_OK) {
         fprintf(stderr, "parablend-fw: pb_app_init failed (base 0x%03X)\n", (unsigned)base);
         pb_sc_close(&sc);
@@ -165,6 +219,10 @@ int main(int argc, char **argv)
             }
         }
         if (n > 0 || rx) {
+            /* In timer mode the poll ends a fifth of a period before the
+             * next deadline at the latest. */
+            budget.until_ns = lockstep ? 0u : tk.next_ns - tk.period_ns / 5u;
+            budget.min_left = FW_POLL_MIN_FRAMES;
             pb_app_poll(&app);
         }
 
@@ -213,6 +271,7 @@ int main(int argc, char **argv)
             (unsigned)sc.tx_busy, (unsigned)sc.tx_down, (unsigned)sc.link_downs, (unsigned)sc.rx_down,
             (unsigned)sc.bus_off, (unsigned)sc.tx_errors, (unsigned)sc.rx_errors, (unsigned)pb_app_lost_ticks(&app),
             (unsigned)pb_app_late_ticks(&app));
+    pb_tick_print_misses(&tk, "parablend-fw: late wake-ups at CLOCK_MONOTONIC ms", stderr);
     pb_tick_close(&tk);
     pb_sc_close(&sc);
     return exit_rc;

@@ -3,6 +3,8 @@
 
 #include "tick_timerfd.h"
 
+#include <stdio.h>
+
 #include <errno.h>
 #include <poll.h>
 #include <string.h>
@@ -82,6 +84,10 @@ static int64_t take(pb_tick_t *t)
     if (n > 1u) {
         t->misses += n - 1u;
         t->late_waits++;
+        if (t->miss_logged < PB_TICK_MISS_LOG) {
+            /* deadline of the first of the n: the one that got no wake-up */
+            t->miss_ms[t->miss_logged++] = (uint32_t)((due - (n - 1u) * t->period_ns) / 1000000u);
+        }
     }
     return n > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)n;
 }
@@ -116,4 +122,14 @@ int64_t pb_tick_wait_fd(pb_tick_t *t, int can_fd, int timeout_ms, int *rx_ready)
     if ((p[0].revents & (POLLIN | POLLERR | POLLHUP)) != 0) *rx_ready = 1;
     if ((p[1].revents & POLLIN) != 0) return take(t);
     return 0;
+}
+
+void pb_tick_print_misses(const pb_tick_t *t, const char *label, void *file)
+{
+    FILE *f = (FILE *)file;
+    fprintf(f, "%s %u:", label, (unsigned)t->miss_logged);
+    for (uint32_t i = 0; i < t->miss_logged; i++) {
+        fprintf(f, " %u", (unsigned)t->miss_ms[i]);
+    }
+    fprintf(f, "\n");
 }

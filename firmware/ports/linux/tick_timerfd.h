@@ -15,6 +15,9 @@
 
 #include <stdint.h>
 
+/// Late wake-ups logged with their time (the first).
+#define PB_TICK_MISS_LOG 4096u
+
 typedef struct pb_tick {
     int fd;                 ///< the timerfd, -1 when closed
     uint32_t rate_hz;
@@ -27,7 +30,14 @@ typedef struct pb_tick {
     uint64_t worst_lat_ns;  ///< worst wake-up latency after the expected deadline
     uint64_t sum_lat_ns;    ///< for the mean latency
     uint64_t last_lat_ns;   ///< latency of the last wait that returned expirations
+    /// CLOCK_MONOTONIC ms of the first missed deadline of each late wake-up
+    /// (the first PB_TICK_MISS_LOG): two loops in one run compare them.
+    uint32_t miss_ms[PB_TICK_MISS_LOG];
+    uint32_t miss_logged;
 } pb_tick_t;
+
+/// Prints "LABEL N: t1 t2 ..." (the logged miss_ms) on f, one line.
+void pb_tick_print_misses(const pb_tick_t *t, const char *label, void *file);
 
 /// Starts a periodic timer at rate_hz (1..1e6), first deadline one period
 /// from now. 0, or a negative errno.
