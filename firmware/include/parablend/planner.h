@@ -6,8 +6,9 @@
 /// and returns every joint's position, velocity and acceleration.
 ///
 /// Rules the planner implements (docs/algorithm.md has the derivations):
-///  (R1) Segment k runs from waypoint k-1 to waypoint k and is planned as
-///       soon as waypoint k+1 is known, or the stream has ended: the triple
+///  (R1) Segment k runs from waypoint k-1 to waypoint k and is planned with
+///       its lookahead once waypoint k+1 is known, or the stream has ended,
+///       and it is the next segment (T2): the triple
 ///       (M_{k-1}, M_k, M_{k+1}) of section 3.3, with virtual zero segments
 ///       before the first and after the last waypoint.
 ///  (R2) Each joint's speed at waypoint k follows the via rule of via.h.
