@@ -68,57 +68,18 @@ static pb_waypoint_t waypoint_of(const pbq_wp_t *w)
     return wp;
 }
 
-/* ---- output rows ------------------------------------------------------- */
-
-static char *put_hex(char *p, pb_real_t x)
-{
-    static const char digits[] = "0123456789abcdef";
-    uint32_t w;
-    memcpy(&w, &x, sizeof w);
-    *p++ = ',';
-    for (int s = 28; s >= 0; s -= 4) {
-        *p++ = digits[(w >> (unsigned)s) & 0xFu];
-    }
-    return p;
-}
-
-static void put_row(uint32_t tick, const pb_real_t *q, const pb_real_t *v, const pb_real_t *a)
-{
-    char line[16 + 3 * PB_JOINTS * 9 + 2];
-    char *p = line + 10;
-    char *d = p;
-    do { /* the tick in decimal, written backwards from line + 10 */
-        *--d = (char)('0' + tick % 10u);
-        tick /= 10u;
-    } while (tick != 0u);
-    const size_t lead = (size_t)(p - d);
-    memmove(line, d, lead);
-    p = line + lead;
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, q[j]);
-    }
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, v[j]);
-    }
-    for (int j = 0; j < PB_JOINTS; j++) {
-        p = put_hex(p, a[j]);
-    }
-    *p++ = '\n';
-    fwrite(line, 1, (size_t)(p - line), stdout);
-}
-
 static int tick_out(const char *name, int *status, uint32_t *ticks)
 {
     pb_setpoint_t sp;
     const uint32_t free_before = pb_free_slots(&g_planner);
-    const int rc = pb_tick(&g_planner, &sp);
+    const int rc = pb_step(&g_planner, &sp);
     if (rc < 0) {
         printf("error,%s,pb_tick,%d\n", name, rc);
         return -1;
     }
     *status = rc;
     (*ticks)++;
-    put_row(sp.tick, sp.q_deg, sp.v_deg_s, sp.a_deg_s2);
+    pbq_put_row(sp.tick, sp.q_deg, sp.v_deg_s, sp.a_deg_s2);
     if (pb_free_slots(&g_planner) > free_before) {
         printf("wp,%lu\n", (unsigned long)sp.tick); /* a segment ended: its waypoint */
     }
@@ -137,7 +98,7 @@ static int plan_case(const pbq_case_t *c)
         return -1;
     }
     const pb_real_t zero[PB_JOINTS] = {PB_R(0.0)};
-    put_row(0u, c->wp[0].q_deg, zero, zero);
+    pbq_put_row(0u, c->wp[0].q_deg, zero, zero);
     int status = PB_RUNNING;
     uint32_t ticks = 0u;
     for (uint32_t i = 1u; i < c->n_wp; i++) {
@@ -224,7 +185,7 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
     int status = PB_RUNNING;
     for (uint32_t i = 1u; i < c->n_wp; i++) {
         while (pb_free_slots(&g_planner) == 0u) { /* not timed (no case fills the ring) */
-            status = pb_tick(&g_planner, &sp);
+            status = pb_step(&g_planner, &sp);
             if (status < 0) {
                 return -1;
             }
@@ -250,6 +211,7 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
     }
     if (per_tick) {
         while (status != PB_FINISHED && b->ticks < PBQ_MAX_TICKS) {
+            (void)pb_service(&g_planner); /* the planning context's, not timed (planner.h T1) */
             t0 = PBQ_CYCLES;
             status = pb_tick(&g_planner, &sp);
             const uint32_t d = PBQ_CYCLES - t0;
@@ -260,7 +222,8 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
             }
         }
     } else {
-        b->tick_counts = tick_loop(pb_tick, PBQ_MAX_TICKS, &b->ticks, &status);
+        /* pb_step: the planning side's pb_service and pb_tick, one context. */
+        b->tick_counts = tick_loop(pb_step, PBQ_MAX_TICKS, &b->ticks, &status);
         uint32_t stub_ticks = 0u;
         int stub_status = 0;
         b->stub_counts = tick_loop(pbq_stub_tick, b->ticks, &stub_ticks, &stub_status);

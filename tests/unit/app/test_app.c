@@ -250,7 +250,7 @@ static void test_paper_lockstep(void **state)
     const unsigned mark = fk.tx_n;
 
     /* The timer must not tick a lockstep stream (C1). */
-    pb_app_tick(&app);
+    pb_app_step(&app);
     for (unsigned i = mark; i < fk.tx_n; i++) {
         assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
     }
@@ -272,7 +272,7 @@ static void test_paper_lockstep(void **state)
     unsigned i = mark;
     while (rc != PB_FINISHED) {
         pb_setpoint_t sp;
-        rc = pb_tick(&ref, &sp);
+        rc = pb_step(&ref, &sp);
         assert_true(rc >= 0);
         ticks++;
         for (int j = 0; j < 4; j++) {
@@ -715,10 +715,10 @@ static void test_timer_credits(void **state)
         const int in_flight = (int)(uint16_t)(sent - app.reached_seq);
         max_in_flight = in_flight > max_in_flight ? in_flight : max_in_flight;
         poll();
-        pb_app_tick(&app);
+        pb_app_step(&app);
         if (fk.tx_n > TX_CAP - 64u) {
             fk.tx_n = 0; /* the log would overflow (~60 s of motion): restart it, re-announce STATUS; reject_count below covers the dropped part */
-            pb_app_tick(&app);
+            pb_app_step(&app);
             app.status_due = 1u;
             poll();
         }
@@ -751,7 +751,7 @@ static void test_link_down_timer(void **state)
     for (; t < 100000 && app.state != PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE; t++) {
         fk.link_down = (uint8_t)(t >= down_from && t < down_to);
         poll();
-        assert_int_equal(pb_app_tick(&app), PB_OK);
+        assert_int_equal(pb_app_step(&app), PB_OK);
         assert_int_equal(pb_app_state(&app) == PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE, 0);
         if (t == down_to - 1) {
             assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
@@ -794,7 +794,7 @@ static void fault_reset_and_return(const uint8_t hb[2])
             host_send(ID(HEARTBEAT), hb, 2);
             poll();
         }
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
     PBT_NEAR(app.held_q[0], 0.0, 1e-9);
@@ -819,14 +819,14 @@ static void test_heartbeat_timeout(void **state)
         fk.now_us += 50000u;
         host_send(ID(HEARTBEAT), hb, 2);
         poll();
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
     /* A waypoint more, then the host goes silent mid-motion (C9). */
     waypoint_deg(2, 10, 0, 0, 0);
     poll();
     fk.now_us += 100001u;
-    pb_app_tick(&app);
+    pb_app_step(&app);
     /* The code is reported at once; the arm comes to rest first. */
     assert_int_equal(last_status().state, PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE);
     assert_int_equal(last_status().fault_code, PARABLEND_CAN_STATUS_FAULT_CODE_HEARTBEAT_TIMEOUT_CHOICE);
@@ -835,7 +835,7 @@ static void test_heartbeat_timeout(void **state)
     long ticks = 0;
     while (app.state == PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE && ticks < 100000) {
         const unsigned mark = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
         for (unsigned i = mark; i < fk.tx_n; i++) {
             if (fk.tx[i].id == ID(SETPOINT_J1)) {
@@ -873,7 +873,7 @@ static void test_stop_drops_queued_waypoints(void **state)
     control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
     poll();
     for (int k = 0; k < 1200; k++) { /* past waypoint 1 (5 deg at 10 deg/s) */
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(app.reached_seq, 1u);
     control(PARABLEND_CAN_CONTROL_COMMAND_STOP_CHOICE, PB_PROTO_VERSION, 0);
@@ -883,7 +883,7 @@ static void test_stop_drops_queued_waypoints(void **state)
     (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
     long ticks = 0;
     while (app.state == PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE && ticks < 100000) {
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
     }
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
@@ -931,14 +931,14 @@ static long quick_stop_run(int stop_tick)
             (void)expect_reject(PARABLEND_CAN_REJECT_REASON_BAD_STATE_CHOICE);
             stopped = 1;
             for (int j = 0; j < 4; j++) {
-                brake_s = fmax(brake_s, (double)pb_brake_duration(&app.pl.live.brake[j]));
+                brake_s = fmax(brake_s, (double)pb_brake_duration(&app.pl.brake[j]));
             }
         }
         if (stopped && app.state != PARABLEND_CAN_STATUS_STATE_STOPPING_CHOICE) {
             break;
         }
         const unsigned mark = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         after += stopped;
         int seen = 0;
         for (unsigned i = mark; i < fk.tx_n; i++) {
@@ -977,7 +977,7 @@ static long quick_stop_run(int stop_tick)
     /* Nothing after the FAULTED tick. */
     const unsigned m2 = fk.tx_n;
     for (int k = 0; k < 10; k++) {
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     for (unsigned i = m2; i < fk.tx_n; i++) {
         assert_true(fk.tx[i].id < ID(SETPOINT_J1) || fk.tx[i].id > ID(SETPOINT_J4));
@@ -1069,7 +1069,7 @@ static void test_timing_timer(void **state)
     to_ready();
     waypoint_deg(1, 5, 0, 0, 0);
     pb_app_timing(&app, 1000u, 1000u); /* READY: not counted */
-    pb_app_tick(&app);
+    pb_app_step(&app);
     poll();
     control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
     start_timer_mode();
@@ -1083,7 +1083,7 @@ static void test_timing_timer(void **state)
         const uint32_t lat = ticks == 150 ? 300u : (uint32_t)(ticks % 50);
         tm_feed(&ref, missed, lat);
         const unsigned before = fk.tx_n;
-        pb_app_tick(&app);
+        pb_app_step(&app);
         ticks++;
         if (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE) {
             const unsigned n = timings_since(before, &t, &at);
@@ -1110,7 +1110,7 @@ static void test_timing_timer(void **state)
     mark = fk.tx_n;
     for (int k = 0; k < 250; k++) {
         pb_app_timing(&app, 5u, 5000u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(timings_since(mark, &t, &at), 0u);
     assert_int_equal(app.tm_missed_ticks, missed_then);
@@ -1124,7 +1124,7 @@ static void test_timing_timer(void **state)
     mark = fk.tx_n;
     for (int k = 0; k < 100; k++) {
         tm_feed(&ref2, 0u, 7u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
     }
     assert_int_equal(timings_since(mark, &t, &at), 1u);
     tm_expect(&ref2, &t);
@@ -1158,7 +1158,7 @@ static void test_timing_saturates_and_fault(void **state)
     struct parablend_can_timing_t t;
     unsigned at = 0;
     assert_int_equal(timings_since(mark, &t, &at), 0u);
-    pb_app_tick(&app); /* at rest on this tick: FAULTED */
+    pb_app_step(&app); /* at rest on this tick: FAULTED */
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
     assert_int_equal(timings_since(mark, &t, &at), 1u);
     assert_int_equal(status_at(at + 1u).state, PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
@@ -1187,7 +1187,7 @@ static void test_timing_lockstep(void **state)
     const unsigned mark = fk.tx_n;
     for (int k = 0; k < 200; k++) {
         pb_app_timing(&app, 3u, 500u);
-        pb_app_tick(&app);
+        pb_app_step(&app);
         sync_frame();
         poll();
     }
@@ -1581,7 +1581,7 @@ static void test_telemetry_every(void **state)
     for (uint32_t t = 1; t <= ticks; t++) {
         pb_setpoint_t sp;
         uint8_t want[4][8];
-        assert_true(pb_tick(&ref, &sp) >= 0);
+        assert_true(pb_step(&ref, &sp) >= 0);
         if (t % 7u != 0u && t != ticks) {
             continue;
         }
@@ -1662,6 +1662,75 @@ static void test_seq_wraps_in_a_100000_waypoint_stream(void **state)
            (int)N / 65536, syncs);
 }
 
+/* Issue 13, app.h C17: the tick context (pb_app_on_timer) reads no frame
+ * and plans nothing, and the planning context (pb_app_poll) plans only
+ * with the tick let in: a lock hook records the planner's plan count when
+ * the tick is held off, the unlock hook checks that it did not change. */
+static void heartbeat_frame(void)
+{
+    struct parablend_can_heartbeat_t m = {0u, PB_PROTO_VERSION};
+    uint8_t d[8];
+    assert_int_equal(parablend_can_heartbeat_pack(d, &m, 8), PARABLEND_CAN_HEARTBEAT_LENGTH);
+    host_send(ID(HEARTBEAT), d, PARABLEND_CAN_HEARTBEAT_LENGTH);
+}
+
+static int g_locked, g_lock_plans_bad;
+static uint32_t g_lock_plans;
+
+static void test_lock(void *ctx)
+{
+    (void)ctx;
+    assert_false(g_locked); /* never nested */
+    g_locked = 1;
+    g_lock_plans = app.pl.plans_total;
+}
+
+static void test_unlock(void *ctx)
+{
+    (void)ctx;
+    if (g_locked && app.pl.plans_total != g_lock_plans) {
+        g_lock_plans_bad++;
+    }
+    g_locked = 0;
+}
+
+static void test_two_contexts(void **state)
+{
+    (void)state;
+    app.port.tick_lock = test_lock;
+    app.port.tick_unlock = test_unlock;
+    to_ready();
+    for (uint16_t k = 1; k <= 20; k++) {
+        waypoint_deg(k, 2.0 * k, -1.0 * k, 0.5 * k, 0.0); /* one direction: passed at speed */
+    }
+    control(PARABLEND_CAN_CONTROL_COMMAND_END_STREAM_CHOICE, PB_PROTO_VERSION, 0);
+    control(PARABLEND_CAN_CONTROL_COMMAND_START_CHOICE, PB_PROTO_VERSION, 0);
+    const uint32_t plans0 = app.pl.plans_total;
+    assert_true(poll() > 60); /* 60 waypoint frames, END_STREAM, START: one burst */
+    assert_true(app.pl.plans_total > plans0); /* the poll planned ... */
+    assert_false(g_locked);
+    assert_int_equal(g_lock_plans_bad, 0);    /* ... never with the tick held off */
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE);
+    long ticks = 0;
+    while (app.state == PARABLEND_CAN_STATUS_STATE_RUNNING_CHOICE && ticks < 200000) {
+        if (ticks % 50 == 0) {
+            heartbeat_frame();           /* a frame waits in RX ... */
+        }
+        fk.recvs = 0u;
+        const uint32_t p0 = app.pl.plans_total;
+        assert_int_equal(pb_app_on_timer(&app, 1u, 0u), PB_OK);
+        assert_int_equal(fk.recvs, 0u);   /* ... the tick context reads none */
+        assert_int_equal(app.pl.plans_total, p0); /* and plans nothing */
+        ticks++;
+        if (ticks % 7 == 0) {
+            (void)poll();                /* the planning context, now and then */
+            assert_int_equal(g_lock_plans_bad, 0);
+        }
+    }
+    assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_FINISHED_CHOICE);
+    assert_int_equal(app.reached_seq, 20);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1695,6 +1764,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_seq_wraps_in_a_100000_waypoint_stream, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_held_and_config, setup, teardown),
         cmocka_unit_test_setup_teardown(test_telemetry_every, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_two_contexts, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

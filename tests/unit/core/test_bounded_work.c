@@ -1,13 +1,14 @@
-/// Bounded work per call (issue 5, "worst case per tick"): over seeded random
-/// streams that starve the planner at random (the host pushes late, in
-/// bursts, or not at all for a while), every pb_tick() plans at most one
-/// segment (planner.h: only when starved, R5), and pb_push(), pb_end_stream()
-/// and pb_stop() plan at most one segment each. Each segment is one bounded
-/// search (R4), so this bounds the work of every call. The counts come from
-/// the planner's statistics (pb_planner_t plans_total, plans_last_tick): a
-/// plan made anywhere shows in plans_total, so a pb_tick() that planned
-/// without saying so in plans_last_tick fails too. Streams without pb_stop()
-/// are also checked tick by tick by the independent checker (pb_testutil).
+/// Bounded work per call (issue 5, "worst case per tick"; issue 13, the two
+/// contexts): over seeded random streams that starve the planner at random
+/// (the host pushes late, in bursts, or not at all for a while), pb_tick()
+/// plans nothing, ever (planner.h T1: a starved tick only selects the
+/// to-rest variant the planning side prepared, R5), and pb_service(),
+/// pb_push(), pb_end_stream() and pb_stop() plan at most one segment each,
+/// in at most its two variants (T2). Each variant is one bounded search
+/// (R4), so this bounds the work of every call. The counts come from the
+/// planner's statistics (pb_planner_t plans_total): a plan made anywhere
+/// shows there. Streams without pb_stop() are also checked tick by tick by
+/// the independent checker (pb_testutil).
 /// A running segment's joints also move through their pieces (piece.h)
 /// forward only, at most PB_RUN_PIECES of them: each is prepared once.
 ///
@@ -28,16 +29,17 @@ static pbt_check_t g_check;
 static pb_planner_t g_p;
 
 typedef struct {
-    uint32_t tick, push, end, stop; /* most plans seen in one call */
-    long ticks, starved_plans, pushes, stops;
+    uint32_t service, push, end, stop; /* most plans seen in one call */
+    long ticks, starved_starts, pushes, stops;
 } bounds_t;
 
 /* After a call that began with plans_total == before: it planned at most
- * one segment (planner.h); *most keeps the most any such call planned. */
-static void note_plans(uint32_t before, uint32_t *most)
+ * bound variants (planner.h: one segment, in at most its two variants, T2);
+ * *most keeps the most any such call planned. */
+static void note_plans(uint32_t before, uint32_t bound, uint32_t *most)
 {
     const uint32_t n = g_p.plans_total - before;
-    assert_true(n <= 1u);
+    assert_true(n <= bound);
     if (n > *most) {
         *most = n;
     }
@@ -53,13 +55,13 @@ static void push_one(const pbt_case_t *c, int *pushed, bounds_t *b)
     wp.tag = (uint32_t)*pushed;
     const uint32_t n0 = g_p.plans_total;
     assert_int_equal(pb_push(&g_p, &wp), PB_OK);
-    note_plans(n0, &b->push);
+    note_plans(n0, 2u, &b->push);
     b->pushes++;
     (*pushed)++;
     if (*pushed == c->n_wp) {
         const uint32_t e0 = g_p.plans_total;
         assert_int_equal(pb_end_stream(&g_p), PB_OK);
-        note_plans(e0, &b->end);
+        note_plans(e0, 2u, &b->end);
     }
 }
 
@@ -101,23 +103,36 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
         if (ticks == stop_at && !stopped) {
             const uint32_t s0 = g_p.plans_total;
             assert_int_equal(pb_stop(&g_p), PB_OK);
-            note_plans(s0, &b->stop);
+            note_plans(s0, 1u, &b->stop);
             b->stops++;
             stopped = 1;
         }
         const uint32_t before = pb_free_slots(&g_p);
-        const uint32_t t0 = g_p.plans_total;
+        const uint32_t v0 = g_p.plans_total;
+        assert_int_equal(pb_service(&g_p), PB_OK);
+        const uint32_t v = g_p.plans_total - v0;
+        if (v > 2u) {
+            fail_msg("tick %ld: pb_service planned %u variants (bound 2)", ticks, (unsigned)v);
+        }
+        if (v > b->service) {
+            b->service = v;
+        }
+        const uint32_t t0 = g_p.plans_total, started0 = g_p.ho.started;
         pb_setpoint_t sp;
         const int st = pb_tick(&g_p, &sp);
         assert_true(st >= 0);
         ticks++;
-        const uint32_t n = g_p.plans_total - t0;
-        if (n != g_p.plans_last_tick || n > 1u) {
-            fail_msg("tick %ld: pb_tick planned %u segment(s), plans_last_tick %u (bound 1)", ticks,
-                     (unsigned)n, (unsigned)g_p.plans_last_tick);
+        if (g_p.plans_total != t0) {
+            fail_msg("tick %ld: pb_tick planned %u segment(s) (bound 0)", ticks,
+                     (unsigned)(g_p.plans_total - t0));
         }
-        if (n > b->tick) {
-            b->tick = n;
+        /* A start with the to-rest variant while the stream is open and no
+         * stop was asked for: the planner starved (R5), and the tick only
+         * selected it. */
+        if (g_p.ho.started != started0 && !g_p.ended &&
+            g_p.ho.run_buf == g_p.ho.var_buf[PB_HO_REST] &&
+            !pb_ho_has(&g_p.ho, PB_HO_NORMAL, started0)) {
+            b->starved_starts++;
         }
         /* The per-tick work of a running segment (piece.h): each joint moves
          * through at most PB_RUN_PIECES pieces, forward only, so a segment
@@ -125,7 +140,7 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
          * evaluates. */
         if (g_p.active) {
             for (int j = 0; j < PB_JOINTS; j++) {
-                const uint32_t piece = g_p.live.run[j].piece;
+                const uint32_t piece = g_p.ho.buf[g_p.ho.run_buf].run[j].piece;
                 assert_true(piece < (uint32_t)PB_RUN_PIECES);
                 if (g_p.seg_tick > 1u && piece < last_piece[j]) {
                     fail_msg("tick %ld joint %d: piece %u after %u in one segment", ticks, j,
@@ -134,7 +149,6 @@ static void run_case(const pbt_case_t *c, uint64_t *rng, int with_stop, bounds_t
                 last_piece[j] = piece;
             }
         }
-        b->starved_plans += (long)n;
         if (!with_stop) {
             pbt_check_tick(&g_check, &sp, pb_free_slots(&g_p) > before, st);
         }
@@ -164,17 +178,80 @@ static void test_bounded_plans_per_call(void **state)
     }
     /* The random schedule must really starve the planner, or the tick bound
      * was never put to the test. */
-    assert_true(b.starved_plans > cases / 4);
-    printf("bounded work: %ld cases, %ld ticks, %ld pushes, %ld stops; most plans in one call: "
-           "pb_tick %u (%ld starved plans), pb_push %u, pb_end_stream %u, pb_stop %u\n",
-           cases, b.ticks, b.pushes, b.stops, (unsigned)b.tick, b.starved_plans, (unsigned)b.push,
-           (unsigned)b.end, (unsigned)b.stop);
+    assert_true(b.starved_starts > cases / 4);
+    printf("bounded work: %ld cases, %ld ticks, %ld pushes, %ld stops; pb_tick plans nothing "
+           "(%ld starved starts); most variants planned in one call: pb_service %u, pb_push %u, "
+           "pb_end_stream %u, pb_stop %u\n",
+           cases, b.ticks, b.pushes, b.stops, b.starved_starts, (unsigned)b.service,
+           (unsigned)b.push, (unsigned)b.end, (unsigned)b.stop);
+}
+
+/* The tick never plans (planner.h T1, T4): a stream whose waypoints are
+ * passed at speed, ticked with pb_tick alone, gets PB_ERR_LATE at every
+ * segment boundary (the next segment is not prepared), and that refusal
+ * changes nothing: after one pb_service the same tick goes on, and every
+ * setpoint is the one of a run with pb_step (pb_service before each tick),
+ * bit for bit. Without the split (a tick that plans), no tick is refused. */
+#define LATE_WP 6
+#define LATE_MAX_TICKS 20000
+
+static pb_setpoint_t g_ref[LATE_MAX_TICKS];
+
+static void push_line(void)
+{
+    pb_config_t cfg;
+    pb_config_default(&cfg);
+    const pb_real_t q0[PB_JOINTS] = {0};
+    assert_int_equal(pb_init(&g_p, &cfg, q0), PB_OK);
+    for (int k = 1; k <= LATE_WP; k++) {
+        pb_waypoint_t wp = {{0}, PB_R(0.0), (uint32_t)k};
+        wp.q_deg[0] = (pb_real_t)(2 * k); /* one direction: every via passed at speed */
+        assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+    }
+    assert_int_equal(pb_end_stream(&g_p), PB_OK);
+}
+
+static void test_tick_without_planning_is_late_not_wrong(void **state)
+{
+    (void)state;
+    push_line();
+    long n_ref = 0;
+    int rc = PB_RUNNING;
+    while (rc != PB_FINISHED) {
+        assert_true(n_ref < LATE_MAX_TICKS);
+        rc = pb_step(&g_p, &g_ref[n_ref++]);
+        assert_true(rc >= 0);
+    }
+    push_line();
+    long n = 0, late = 0;
+    rc = PB_RUNNING;
+    while (rc != PB_FINISHED) {
+        pb_setpoint_t sp;
+        const uint32_t tick0 = g_p.tick, plans0 = g_p.plans_total;
+        rc = pb_tick(&g_p, &sp);
+        assert_int_equal(g_p.plans_total, plans0); /* T1 */
+        if (rc == PB_ERR_LATE) {
+            assert_int_equal(g_p.tick, tick0); /* nothing changed */
+            late++;
+            assert_int_equal(pb_service(&g_p), PB_OK);
+            continue;
+        }
+        assert_true(rc >= 0 && n < n_ref);
+        assert_int_equal(sp.tick, g_ref[n].tick);
+        assert_memory_equal(sp.q_deg, g_ref[n].q_deg, sizeof sp.q_deg);
+        assert_memory_equal(sp.v_deg_s, g_ref[n].v_deg_s, sizeof sp.v_deg_s);
+        assert_memory_equal(sp.a_deg_s2, g_ref[n].a_deg_s2, sizeof sp.a_deg_s2);
+        n++;
+    }
+    assert_int_equal(n, n_ref);
+    assert_int_equal(late, LATE_WP - 1); /* every boundary but the last is at speed */
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bounded_plans_per_call),
+        cmocka_unit_test(test_tick_without_planning_is_late_not_wrong),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
