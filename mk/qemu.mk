@@ -75,7 +75,7 @@ qemu-images: $(QEMU_IMAGES) $(QEMU_RT_ELF)
 
 check-rt: $(QEMU_RT_ELF) $(PLAN_FLOAT_BIN)
 	@$(call need_tool,$(QEMU_ARM))
-	python3 tests/qemu/run_qemu.py rt --qemu $(QEMU_ARM) --plan-float $(PLAN_FLOAT_BIN) \
+	$(PY) tests/qemu/run_qemu.py rt --qemu $(QEMU_ARM) --plan-float $(PLAN_FLOAT_BIN) \
 	    --cases tests/qemu/cases.csv --image rt:mps2-an386:$(QEMU_RT_ELF)
 
 check-qemu: qemu-images $(PLAN_BIN) $(PLAN_FLOAT_BIN)

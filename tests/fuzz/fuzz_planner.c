@@ -377,6 +377,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int rc = PB_RUNNING;
         while (rc != PB_FINISHED && ticks_left > 0 && !stuck) {
             rc = do_tick();
+            /* With the stream ended every segment can be planned, so the
+             * motion never waits: RUNNING until FINISHED, never STARVED. */
+            FZ_CHECK(rc != PB_STARVED, "tick %u: STARVED after the end of stream", (unsigned)pl.tick);
         }
         if (rc == PB_FINISHED) {
             FZ_CHECK(fifo_n == 0u, "FINISHED with %u waypoints not reached", fifo_n);
