@@ -23,7 +23,7 @@ int pb_app_init(pb_app_t *app, const pb_port_t *port, uint32_t base)
      * QmaxN the DBC's range of the items, the Pos range: no limit beyond what
      * a WAYPOINT can carry. VmaxN and AmaxN must be sent. */
     pb_config_default(&app->staged.pc);
-    app->staged.telemetry_every = 1u; /* every tick (C18) */
+    app->staged.telemetry_every = 1u; /* every tick (C19) */
     for (int j = 0; j < PB_PROTO_JOINTS; j++) {
         app->staged.qmin[j] = -209.7152f;
         app->staged.qmax[j] = 209.7151f;

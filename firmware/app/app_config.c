@@ -74,7 +74,7 @@ static int stage_item(pb_app_cfg_t *c, const struct parablend_can_config_t *m)
             return 0;
         case PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE:
             if (!parablend_can_config_telemetry_every_is_in_range(m->telemetry_every)) return -1;
-            c->telemetry_every = m->telemetry_every; /* C18 */
+            c->telemetry_every = m->telemetry_every; /* C19 */
             return 0;
         default: /* HB_TIMEOUT_MS */
             if (!parablend_can_config_hb_timeout_ms_is_in_range(m->hb_timeout_ms)) return -1;

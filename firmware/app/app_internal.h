@@ -127,7 +127,7 @@ int pb_appi_send(pb_app_t *a, uint32_t dbc_id, const uint8_t *d, uint8_t len);
 void pb_appi_reject(pb_app_t *a, uint32_t can_id, uint8_t reason, uint8_t sel, uint16_t seq, uint16_t info);
 /// Queues what is left of the last tick's setpoint frames (J1 first).
 void pb_appi_flush_setpoints(pb_app_t *a);
-/// CONTROL REPORT (C17): STATUS, PROGRESS, TIMING and the REPORT frames due.
+/// CONTROL REPORT (C18): STATUS, PROGRESS, TIMING and the REPORT frames due.
 void pb_appi_report_request(pb_app_t *a);
 /// Setpoints, then whatever TIMING, STATUS, PROGRESS and REPORT are due
 /// (C2, C3, C17), stopping at the first EIO.

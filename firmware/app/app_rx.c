@@ -55,7 +55,7 @@ static void on_control(pb_app_t *a, uint32_t id, const uint8_t *d, uint8_t len)
         return;
     }
     if (m.command == PARABLEND_CAN_CONTROL_COMMAND_REPORT_CHOICE) {
-        pb_appi_report_request(a); /* any state, any session: it changes nothing (C17) */
+        pb_appi_report_request(a); /* any state, any session: it changes nothing (C18) */
         return;
     }
     if (m.command != PARABLEND_CAN_CONTROL_COMMAND_FAULT_RESET_CHOICE && m.session != a->session) {

@@ -17,7 +17,7 @@ void pb_appi_motion_tick(pb_app_t *a)
         pb_appi_ev_tick_result(a, rc); /* FAULTED, no setpoints */
         return;
     }
-    /* Telemetry every N ticks (C18): every tick is computed and counted, its
+    /* Telemetry every N ticks (C19): every tick is computed and counted, its
      * frames queued on a multiple of N and on the tick that ends at rest. */
     const uint32_t every = a->active.telemetry_every;
     const int send = every <= 1u || sp.tick % every == 0u || rc == PB_FINISHED;

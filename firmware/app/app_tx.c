@@ -104,7 +104,7 @@ static void send_timing(pb_app_t *a)
 #define HELD12 PARABLEND_CAN_REPORT_ITEM_HELD_Q1_Q2_CHOICE
 #define HELD34 PARABLEND_CAN_REPORT_ITEM_HELD_Q3_Q4_CHOICE
 
-/* The REPORT frames in the order they go out (C17): where the joints are
+/* The REPORT frames in the order they go out (C18): where the joints are
  * held, then every CONFIG item of the active configuration. */
 static const uint8_t REPORT_ITEMS[] = {HELD12, HELD34, 1u,  2u,  3u,  4u,  5u,  16u, 17u, 18u, 19u, 32u, 33u, 34u,
                                        35u,    48u,    49u, 50u, 51u, 64u, 65u, 66u, 67u, 80u, 81u, 82u, 83u};
@@ -159,7 +159,7 @@ static void fill_report(const pb_app_t *a, uint8_t item, struct parablend_can_re
     }
 }
 
-/* The next REPORT frame due, one per flush (C17): 27 frames at once would
+/* The next REPORT frame due, one per flush (C18): 27 frames at once would
  * fill a TX queue of a few mailboxes (bxCAN has 3) and make the next
  * tick's setpoints late; one per tick keeps the flush's work bounded too. */
 static void send_report(pb_app_t *a)

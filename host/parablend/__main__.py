@@ -12,7 +12,7 @@ COMMANDS = {
     "bench": ("parablend.dev.bench", "time / lower-bound ratios for make bench"),
     "busload": ("parablend.can.busload", "CAN bus load of the protocol (docs/protocol.md)"),
     "verify": ("parablend.verify.verify", "verify a recording against the reference and the invariants"),
-    "compare": ("parablend.dev.compare", "our planner beside cubicpolytraj, trapveltraj and Ruckig"),
+    "compare": ("parablend.dev.compare", "our planner beside cubicpolytraj, trapveltraj, Ruckig and justblend"),
     "plot": ("parablend.dev.plot", "plot a per-tick CSV like the paper's Figs. 6-8"),
     "run": ("parablend.can.can_cli:main_run", "configure, stream and record a run over CAN"),
     "stream": ("parablend.can.can_cli:main_stream", "stream waypoints to the device over CAN"),

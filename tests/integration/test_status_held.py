@@ -1,7 +1,7 @@
 """Issue 15: `parablend status` reads a device (state, held position,
 configuration, counters, version) in one screen, and a host tool restarted
 after a stream starts from where the device holds the arm instead of being
-refused START_MISMATCH (app.h C17, session.py rule 8)."""
+refused START_MISMATCH (app.h C18, session.py rule 8)."""
 import re
 import time
 

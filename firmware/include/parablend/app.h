@@ -144,23 +144,7 @@
 ///       RUNNING, STOPPING, FINISHED with EndOfStream = 1) has no effect and
 ///       no REJECT, only a STATUS: a host resends it until STATUS.EndOfStream
 ///       shows it arrived, and a resend that crossed that STATUS is harmless.
-///  (C17) REPORT (CONTROL Command 6): accepted in every state and not bound
-///       to a Session (it changes nothing: `parablend status` reads a device
-///       it does not drive), version checked. It makes a STATUS, a PROGRESS,
-///       a TIMING (the last stream's numbers) and the REPORT frames due:
-///       HELD_Q1_Q2, HELD_Q3_Q4 (held_q, the last setpoint computed, which
-///       START_MISMATCH compares with; Valid = held_valid), then the active
-///       value of every CONFIG item (Valid = cfg_valid), 27 frames, one per
-///       flush (poll or clock tick; report_next is the next one), so that
-///       they never crowd out the setpoints of a tick: 27 ms at 1 kHz. A
-///       REPORT while one is under way starts it again.
-///  (C18) TelemetryEvery N (CONFIG item 5, default 1): every tick is computed
-///       as before (the motion, PROGRESS.Tick, ReachedSeq, Starved and
-///       SatTicks do not change), but the four SETPOINT frames are queued
-///       only for a tick that is a multiple of N, and for the tick that ends
-///       the motion at rest (FINISHED or the fault at rest), so the last
-///       position is always on the bus. LateTicks counts only ticks that send.
-///  (C19) Two contexts (issue 13). The tick context (pb_app_on_timer,
+///  (C17) Two contexts (issue 13). The tick context (pb_app_on_timer,
 ///       pb_app_tick: the servo timer's interrupt, at the highest priority
 ///       of the application) only ticks the planner (planner.h T1: it
 ///       selects and evaluates segments already prepared) and sends the
@@ -174,6 +158,22 @@
 ///       the tick, handoff.h), so a burst of 192 frames with 16 pushes
 ///       delays a tick by one frame's handling at most, never by a plan.
 ///       In lockstep a SYNC's tick runs in the poll, after pb_service.
+///  (C18) REPORT (CONTROL Command 6): accepted in every state and not bound
+///       to a Session (it changes nothing: `parablend status` reads a device
+///       it does not drive), version checked. It makes a STATUS, a PROGRESS,
+///       a TIMING (the last stream's numbers) and the REPORT frames due:
+///       HELD_Q1_Q2, HELD_Q3_Q4 (held_q, the last setpoint computed, which
+///       START_MISMATCH compares with; Valid = held_valid), then the active
+///       value of every CONFIG item (Valid = cfg_valid), 27 frames, one per
+///       flush (poll or clock tick; report_next is the next one), so that
+///       they never crowd out the setpoints of a tick: 27 ms at 1 kHz. A
+///       REPORT while one is under way starts it again.
+///  (C19) TelemetryEvery N (CONFIG item 5, default 1): every tick is computed
+///       as before (the motion, PROGRESS.Tick, ReachedSeq, Starved and
+///       SatTicks do not change), but the four SETPOINT frames are queued
+///       only for a tick that is a multiple of N, and for the tick that ends
+///       the motion at rest (FINISHED or the fault at rest), so the last
+///       position is always on the bus. LateTicks counts only ticks that send.
 #ifndef PARABLEND_APP_H
 #define PARABLEND_APP_H
 
@@ -193,7 +193,7 @@ typedef struct {
     pb_config_t pc;                   ///< planner part
     float qmin[PB_PROTO_JOINTS], qmax[PB_PROTO_JOINTS];
     uint32_t hb_timeout_ms;
-    uint32_t telemetry_every;         ///< SETPOINT frames every N ticks (C18)
+    uint32_t telemetry_every;         ///< SETPOINT frames every N ticks (C19)
 } pb_app_cfg_t;
 
 /// The device. The caller owns it (static storage: it holds the planner),
@@ -234,7 +234,7 @@ typedef struct pb_app {
     uint32_t tm_wakeups;              ///< wake-ups counted
     uint8_t timing_due;
     uint8_t bus_error;                ///< a send failed with EIO; app_state.c faults (C3)
-    uint8_t report_next;              ///< REPORT frames due from this index + 1; 0: none (C17)
+    uint8_t report_next;              ///< REPORT frames due from this index + 1; 0: none (C18)
 } pb_app_t;
 
 /// Boots the device (IDLE, no configuration; defaults staged). Returns

@@ -14,7 +14,7 @@ is 111 bits unstuffed and 135 bits at worst.
 The setpoint stream (the SETPOINT_* messages, one frame each per tick) is
 counted from the DBC; the other periodic frames from their GenMsgCycleTime
 (their longest interval); with ``--every N`` (CONFIG TELEMETRY_EVERY, app.h
-C18) the setpoints of every Nth tick only, and how many such devices one
+C19) the setpoints of every Nth tick only, and how many such devices one
 bus carries in timer mode. For comparison: CANopen cyclic synchronous
 position (CSP) with one RPDO (controlword + target position, 6 bytes) and one
 TPDO (statusword + position actual value, 6 bytes) per axis and a SYNC

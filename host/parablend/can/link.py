@@ -96,7 +96,7 @@ REASON_CODES = proto.choice_codes("REJECT", "Reason")
 COMMAND_CODES = proto.choice_codes("CONTROL", "Command")
 STATE_CODES = proto.choice_codes("STATUS", "State")
 REPORT_NAMES = _names("REPORT", "Item")
-#: The REPORT items of one answer (app.h C17): the held position, then the configuration.
+#: The REPORT items of one answer (app.h C18): the held position, then the configuration.
 HELD_ITEMS = tuple(proto.choice_codes("REPORT", "Item")[n] for n in ("HELD_Q1_Q2", "HELD_Q3_Q4"))
 N_REPORT_ITEMS = len(REPORT_NAMES)
 _STREAM_STATES = tuple(STATE_CODES[n] for n in ("READY", "RUNNING", "STOPPING", "FINISHED"))
@@ -534,7 +534,7 @@ class Link:
                 step(left)
 
     def request_report(self):
-        """CONTROL REPORT (app.h C17): the device answers with STATUS,
+        """CONTROL REPORT (app.h C18): the device answers with STATUS,
         PROGRESS, TIMING and the REPORT frames (status.report), one per tick."""
         self.status.report = {}
         self.control("REPORT")

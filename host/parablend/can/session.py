@@ -39,7 +39,7 @@ The rules this follows:
    was open: rebooted, reset) ends the run.
 8. **A new stream starts where the arm is.** The device refuses a start point
    away from where it holds the joints (START_MISMATCH), so start_from_held()
-   asks it (REPORT, app.h C17) before anything else is sent: a start point
+   asks it (REPORT, app.h C18) before anything else is sent: a start point
    within one LSB (1e-4 deg) is sent as the held position itself; one
    farther away is an error naming both positions, or, with ``from_held``,
    the held position becomes Seq 0 and the file's first waypoint the first

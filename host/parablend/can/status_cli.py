@@ -3,7 +3,7 @@
     parablend status [-i IFACE -c CHANNEL] [--base 0x100] [--timeout S]
 
 Sends CONTROL REPORT (any state, no session: it changes nothing on the
-device, app.h C17) and prints its answer: state and fault, the stream's
+device, app.h C18) and prints its answer: state and fault, the stream's
 flags and Seqs, where the device holds the joints, the active configuration,
 the counters (rejects, late ticks, RX overflows, saturated ticks, deadline
 misses and wake-up latency of the last timer-mode stream) and the protocol
@@ -80,7 +80,7 @@ def main(argv):
             link = Link(bus, args.base)
             try:
                 st = link.read_report(args.timeout)
-                # TIMING and PROGRESS are queued before the REPORT frames (C12, C17).
+                # TIMING and PROGRESS are queued before the REPORT frames (C12, C18).
                 link.drain(0.0)
             finally:
                 link.close()

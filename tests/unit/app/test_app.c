@@ -616,7 +616,7 @@ static void test_config_ranges_are_the_dbcs(void **state)
     assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_MIN_RAMP_TICKS_CHOICE, 0, 1001));
     assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 60000));
     assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_HB_TIMEOUT_MS_CHOICE, 0, 60001));
-    assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 0)); /* C18 */
+    assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 0)); /* C19 */
     assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1));
     assert_false(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1000));
     assert_true(item_refused(PARABLEND_CAN_CONFIG_ITEM_TELEMETRY_EVERY_CHOICE, 0, 1001));
@@ -1478,7 +1478,7 @@ static void report_request(void)
 #define HELD34 PARABLEND_CAN_REPORT_ITEM_HELD_Q3_Q4_CHOICE
 
 /* Issue 15: the held position and the configuration can be read (app.h
- * C17), by any host in any state, and the held position sent back as Seq 0
+ * C18), by any host in any state, and the held position sent back as Seq 0
  * opens the next stream; a TX queue that is full delays the REPORT frames,
  * it does not lose them. */
 static void test_report_held_and_config(void **state)
@@ -1546,7 +1546,7 @@ static void test_report_held_and_config(void **state)
     assert_int_equal(app.state, PARABLEND_CAN_STATUS_STATE_READY_CHOICE);
 }
 
-/* Issue 15, C18: TelemetryEvery 7 sends the SETPOINTs of every 7th tick
+/* Issue 15, C19: TelemetryEvery 7 sends the SETPOINTs of every 7th tick
  * and of the last, byte for byte those of the planner driven directly at
  * those ticks; every tick is still computed (one PROGRESS per SYNC, Tick
  * counting them all). */
