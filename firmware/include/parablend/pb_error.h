@@ -4,7 +4,7 @@
 /// disjoint range, so a code says where it came from whatever path it took
 /// up, and no negative value means two things:
 ///
-///   -1  .. -15   core (planner.h: PB_ERR_ARG .. PB_ERR_INTERNAL)
+///   -1  .. -15   core (planner.h: PB_ERR_ARG .. PB_ERR_LATE)
 ///   -16 .. -31   port (port.h: what can_send/can_recv return)
 ///   -32 .. -47   protocol glue (pb_proto.h)
 ///
@@ -46,7 +46,8 @@ enum {
 /* C99 has no _Static_assert: a negative array size stops the build. */
 typedef char pb_err_core_codes_in_range[(PB_ERR_IS_CORE(PB_ERR_ARG) && PB_ERR_IS_CORE(PB_ERR_CONFIG) &&
                                          PB_ERR_IS_CORE(PB_ERR_FULL) && PB_ERR_IS_CORE(PB_ERR_STATE) &&
-                                         PB_ERR_IS_CORE(PB_ERR_RANGE) && PB_ERR_IS_CORE(PB_ERR_INTERNAL))
+                                         PB_ERR_IS_CORE(PB_ERR_RANGE) && PB_ERR_IS_CORE(PB_ERR_INTERNAL) &&
+                                         PB_ERR_IS_CORE(PB_ERR_LATE))
                                             ? 1
                                             : -1];
 
