@@ -1,9 +1,11 @@
 # mk/bench.mk: make bench, the cost of the core and of the CAN link. Native
-# ns timings and callgrind instructions per tick / push of the benchmark
-# driver (tools/bench.py), the worst single tick / push over the random
-# suite, Cortex-M4 instructions per tick under QEMU (qemu-bench,
-# mk/qemu.mk), the Python reference's timings, the CAN bus load, lockstep
-# over vcan, then the size table.
+# ns timings and callgrind instructions per tick, per push, per pb_service
+# and the planning per waypoint (pb_push + pb_service + pb_end_stream since
+# issue 13's split) of the benchmark driver (tools/bench.py), the worst
+# single tick, push, pb_service and planning call over the random suite,
+# Cortex-M4 / M0+ instructions per pb_step and per waypoint under QEMU
+# (qemu-bench, mk/qemu.mk), the Python reference's timings, the CAN bus
+# load, lockstep over vcan, then the size table.
 
 # The benchmark driver (tests/bench/bench_core.c), linked against the host
 # core. It also runs the property suite's random cases

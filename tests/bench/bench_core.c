@@ -3,24 +3,33 @@
  *
  * Plans the paper's benchmark trajectory (4 joints starting at 0 deg, 8
  * waypoints, default config) R times:
- *     pb_init, pb_push x 8, pb_end_stream, pb_tick until PB_FINISHED
- * and prints "key: value" lines: the median over the runs of the mean time
- * per pb_push and per pb_tick call (ns), the ticks per run and the time of
- * the final tick.
+ *     pb_init, pb_push x 8, pb_end_stream, pb_step until PB_FINISHED
+ * (pb_step = pb_service + pb_tick, planner.h T2: one context) and prints
+ * "key: value" lines: the median over the runs of the mean time per pb_push
+ * and per pb_step call (ns), the ticks per run and the time of the final
+ * tick.
  *
  *     bench_core [R]        R = number of timed runs, default 200
  *     bench_core --path N SEED  one random path of N waypoints (the paper's
  *                           limits, seeded steps with holds and reversals),
  *                           pushed as the ring frees up, ticked to the end;
  *                           prints the same *_calls_total lines (tools/bench.py)
+ *     bench_core [R] --planning, bench_core --path N SEED --planning
+ *                           the same, for callgrind --collect-atstart=no:
+ *                           only the calls that plan are collected (see
+ *                           "the planning calls alone" below)
  *     bench_core --suite CASES SEED [--list FILE | --measure FILE]
  *                           the worst single call over the random suite
  *                           (see "worst single call" below; tools/bench.py)
  *
- * pb_push and pb_tick live in the core library (another translation unit,
- * no LTO), so they are real calls here; tools/bench.py counts their
+ * pb_push, pb_service, pb_end_stream and pb_tick live in the core library
+ * (another translation unit, no LTO; pb_step calls pb_service and pb_tick,
+ * not inlined), so they are real calls here; tools/bench.py counts their
  * instructions with callgrind --toggle-collect. The *_calls_total lines count
- * every call this process makes (warm-up run included) for that purpose.
+ * every call this process makes (warm-up run included) for that purpose, and
+ * waypoints_total the waypoints accepted: since issue 13 pb_push plans only
+ * the next segment (planner.h T2) and pb_service the rest, so the planning
+ * cost per waypoint is pb_push + pb_service + pb_end_stream over it.
  *
  * Timing: each phase is timed as a whole (the 8 pushes together, the tick
  * loop together) so clock_gettime's own cost is not added to every call.
@@ -32,6 +41,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include <valgrind/callgrind.h>
 
 #include "parablend/planner.h"
 
@@ -59,12 +70,15 @@ static double g_tick_ns[BENCH_MAX_RUNS];
 
 static unsigned long g_push_calls; /* every pb_push call, warm-up included */
 static unsigned long g_tick_calls; /* every pb_tick call, warm-up included */
+static unsigned long g_service_calls; /* every pb_service call (in pb_step) */
+static unsigned long g_end_calls;     /* every pb_end_stream call */
+static unsigned long g_waypoints;     /* waypoints accepted by pb_push */
 
 typedef struct {
     int64_t push_ns;        /* time spent inside pb_push calls */
-    int64_t tick_ns;        /* time spent inside pb_tick calls */
+    int64_t tick_ns;        /* time spent inside pb_step calls (pb_service + pb_tick) */
     unsigned long pushes;   /* pb_push calls in this run */
-    unsigned long ticks;    /* pb_tick calls in this run */
+    unsigned long ticks;    /* pb_step calls in this run (one pb_service, one pb_tick each) */
     unsigned long starved;  /* pb_tick calls that returned PB_STARVED */
     pb_setpoint_t last;     /* setpoint of the final pb_tick call */
 } run_result_t;
@@ -89,6 +103,98 @@ static double median(double *v, size_t n)
     return (n % 2u) ? v[n / 2u] : 0.5 * (v[n / 2u - 1u] + v[n / 2u]);
 }
 
+/* The call counts tools/bench.py divides callgrind's totals by. */
+static void print_totals(void)
+{
+    printf("push_calls_total: %lu\n", g_push_calls);
+    printf("tick_calls_total: %lu\n", g_tick_calls);
+    printf("service_calls_total: %lu\n", g_service_calls);
+    printf("end_calls_total: %lu\n", g_end_calls);
+    printf("waypoints_total: %lu\n", g_waypoints);
+}
+
+/* ---- the planning calls alone (--planning) ---------------------------------
+ * pb_step calls pb_service every tick; most calls plan nothing (the next
+ * segment is ready) and only take note of the tick, so how many there are
+ * per waypoint is the caller's choice. With --planning (run under callgrind
+ * --collect-atstart=no) the same run is made twice: the first records which
+ * pb_service calls plan (plans_total changes), the second collects only
+ * around those and around every pb_push and pb_end_stream
+ * (CALLGRIND_TOGGLE_COLLECT, a few instructions of the requests included).
+ * The runs are deterministic; a call that plans in one and not the other is
+ * counted in planning_mismatch, and the run fails. */
+enum { MARK_OFF, MARK_RECORD, MARK_MEASURE };
+#define BENCH_MAX_MARKS (1UL << 22)
+
+static int g_mark_mode;
+static uint8_t g_marks[BENCH_MAX_MARKS / 8u];
+static unsigned long g_mark_i, g_mark_miss, g_marked_calls, g_marked_waypoints;
+
+static int bench_push(const pb_waypoint_t *wp)
+{
+    const int on = g_mark_mode == MARK_MEASURE;
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+    }
+    const int rc = pb_push(&g_planner, wp);
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+        g_marked_waypoints += rc == PB_OK;
+    }
+    return rc;
+}
+
+static int bench_end(void)
+{
+    const int on = g_mark_mode == MARK_MEASURE;
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+    }
+    const int rc = pb_end_stream(&g_planner);
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+    }
+    return rc;
+}
+
+/* pb_step, or with --planning its two calls (what pb_step does). */
+static int bench_step(pb_setpoint_t *out)
+{
+    if (g_mark_mode == MARK_OFF) {
+        return pb_step(&g_planner, out);
+    }
+    const unsigned long i = g_mark_i++;
+    if (i >= BENCH_MAX_MARKS) {
+        g_mark_miss++;
+        return pb_step(&g_planner, out);
+    }
+    const int on = g_mark_mode == MARK_MEASURE && ((g_marks[i / 8u] >> (i % 8u)) & 1u);
+    const uint32_t plans0 = g_planner.plans_total;
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+    }
+    (void)pb_service(&g_planner);
+    if (on) {
+        CALLGRIND_TOGGLE_COLLECT;
+    }
+    const int planned = g_planner.plans_total != plans0;
+    if (g_mark_mode == MARK_RECORD && planned) {
+        g_marks[i / 8u] = (uint8_t)(g_marks[i / 8u] | (1u << (i % 8u)));
+    } else if (g_mark_mode == MARK_MEASURE) {
+        g_mark_miss += planned != on;
+        g_marked_calls += (unsigned long)on;
+    }
+    return pb_tick(&g_planner, out);
+}
+
+static int print_planning(void)
+{
+    printf("planning_waypoints: %lu\n", g_marked_waypoints);
+    printf("planning_service_calls: %lu\n", g_marked_calls);
+    printf("planning_mismatch: %lu\n", g_mark_miss);
+    return g_mark_miss != 0u;
+}
+
 static void make_waypoints(pb_waypoint_t wps[BENCH_WAYPOINTS])
 {
     size_t i, j;
@@ -111,6 +217,7 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
     int64_t t0, t1;
 
     memset(r, 0, sizeof *r);
+    g_mark_i = 0u;
     rc = pb_init(&g_planner, cfg, q0);
     if (rc < 0) {
         fprintf(stderr, "bench_core: pb_init failed: %d\n", rc);
@@ -121,12 +228,12 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
      * planner take one tick and retry; that tick is timed as a tick. */
     t0 = now_ns();
     while (i < BENCH_WAYPOINTS) {
-        rc = pb_push(&g_planner, &wps[i]);
+        rc = bench_push(&wps[i]);
         r->pushes++;
         if (rc == PB_ERR_FULL) {
             t1 = now_ns();
             r->push_ns += t1 - t0;
-            rc = pb_step(&g_planner, &r->last);
+            rc = bench_step(&r->last);
             r->ticks++;
             t0 = now_ns();
             r->tick_ns += t0 - t1;
@@ -144,7 +251,7 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
     }
     r->push_ns += now_ns() - t0;
 
-    rc = pb_end_stream(&g_planner);
+    rc = bench_end();
     if (rc < 0) {
         fprintf(stderr, "bench_core: pb_end_stream failed: %d\n", rc);
         return -1;
@@ -155,7 +262,7 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
         unsigned long n = 0, starved = 0;
         t0 = now_ns();
         do {
-            rc = pb_step(&g_planner, &r->last);
+            rc = bench_step(&r->last);
             ++n;
             if (rc == PB_STARVED) {
                 ++starved;
@@ -174,43 +281,57 @@ static int run_once(const pb_config_t *cfg, const pb_real_t q0[PB_JOINTS],
 
     g_push_calls += r->pushes;
     g_tick_calls += r->ticks;
+    g_service_calls += r->ticks;
+    g_end_calls++;
+    g_waypoints += BENCH_WAYPOINTS;
     return 0;
 }
 
 /* ---- worst single call over the random suite (--suite) --------------------
  *
  *     bench_core --suite CASES SEED --list FILE      natively: run the suite,
- *         time every pb_tick / pb_push call, write the candidate calls
+ *         time every call, write the candidate calls
  *     bench_core --suite CASES SEED --measure FILE   under callgrind: run the
  *         same suite, and around each candidate call CALLGRIND_ZERO_STATS /
- *         CALLGRIND_DUMP_STATS_AT("t IDX" or "p IDX"): one dump per call,
- *         whose total is that call's instructions (plus the few of the call
- *         itself and of the two client requests)
+ *         CALLGRIND_DUMP_STATS_AT("K IDX", K the kind below): one dump per
+ *         call, whose total is that call's instructions (plus the few of the
+ *         call itself and of the two client requests)
  *     bench_core --suite CASES SEED                  the suite alone (for
- *         --toggle-collect=pb_tick / pb_push: the mean per call)
+ *         --toggle-collect=FUNC: the mean per call)
+ *
+ * Kinds: t pb_tick, p pb_push, s pb_service, e pb_end_stream, o pb_stop.
+ * Since issue 13 the planning is in p, s, e and o (planner.h T1/T2), so the
+ * worst single planning call is the worst of those four.
  *
  * The cases are the property test's (pbt_random_case, tests/unit/pb_testutil.c,
  * same seed = same cases as PB_PROPERTY_SEED); the host's schedule comes from
  * its own generator: half the cases push as the ring frees up (as the
  * property test does), the other half push late, in bursts, or stall, so the
- * planner starves and pb_tick() plans (R5). Everything is deterministic, so
- * call number IDX is the same call in every run; the client requests are a
- * few no-op instructions outside valgrind.
+ * planner starves (R5: the tick selects the to-rest variant); one case in
+ * four is stopped (pb_stop) at a random tick, from a generator of its own.
+ * Everything is deterministic, so call number IDX of a kind is the same call
+ * in every run; the client requests are a few no-op instructions outside
+ * valgrind.
  *
- * Candidates (every call cannot be dumped, millions of them): every pb_push,
- * every tick that plans, starts or ends a segment (the only ticks that do
- * more than evaluate one piece per joint), the SUITE_TOP slowest other ticks
- * natively (clock_gettime around each call) and SUITE_SAMPLE random others. */
-#include <valgrind/callgrind.h>
-
+ * Candidates (every call cannot be dumped, millions of ticks): every pb_push,
+ * pb_end_stream and pb_stop, every pb_service that plans (plans_total
+ * changes; the others only take note of the tick, O(1)), every tick that
+ * plans, starts or ends a segment (the only ticks that do more than evaluate
+ * one piece per joint), the SUITE_TOP slowest other ticks natively
+ * (clock_gettime around each call) and SUITE_SAMPLE random others. */
 #include "pb_testutil.h"
 
 #define SUITE_TOP 256
 #define SUITE_SAMPLE 256
 #define SUITE_MAX_CAND 200000
 #define SUITE_MAX_WP 50
+/* One case in SUITE_STOP_EVERY is stopped, at a tick in [1, SUITE_STOP_TICKS]. */
+#define SUITE_STOP_EVERY 4u
+#define SUITE_STOP_TICKS 3000u
 
 enum { SUITE_RUN, SUITE_LIST, SUITE_MEASURE };
+enum { K_TICK, K_PUSH, K_SERVICE, K_END, K_STOP, K_KINDS };
+static const char k_kind_ch[K_KINDS] = {'t', 'p', 's', 'e', 'o'};
 
 static pbt_case_t g_suite_case;
 
@@ -222,40 +343,44 @@ typedef struct {
 } suite_call_t;
 
 /* Candidates of the --list pass, and what the --measure pass reads back. */
-static suite_call_t g_cand_t[SUITE_MAX_CAND], g_cand_p[SUITE_MAX_CAND];
-static long g_n_cand_t, g_n_cand_p;
-static const char *g_why_t[SUITE_MAX_CAND];
+static suite_call_t g_cand[K_KINDS][SUITE_MAX_CAND];
+static long g_n_cand[K_KINDS];
+static const char *g_why[K_KINDS][SUITE_MAX_CAND];
+static int g_cand_overflow; /* a candidate did not fit: the run fails */
 static suite_call_t g_top[SUITE_TOP], g_sample[SUITE_SAMPLE];
 static long g_n_top, g_n_sample, g_seen_other;
 
 typedef struct {
     int mode;
     uint64_t sched;          /* the host's schedule */
+    uint64_t stops;          /* which cases stop, and when (apart: the schedule stays) */
     uint64_t pick;           /* --list: the random sample (apart, so the schedule stays the same) */
-    long tick_idx, push_idx; /* global call numbers */
-    long next_t, next_p;     /* --measure: next candidate (index into g_cand_*) */
+    long idx[K_KINDS];       /* global call numbers, per kind */
+    long next[K_KINDS];      /* --measure: next candidate (index into g_cand[kind]) */
     long plans_in_ticks;
+    long plans_in_services;
+    long plans_total; /* plans_total of every case at its end, summed */
 } suite_t;
 
-static void add_cand(suite_call_t *arr, long *n, const char **why, long idx, long cs, long local,
-                     double ns, const char *w)
+static void add_cand(int kind, long idx, long cs, long local, double ns, const char *w)
 {
-    if (*n < SUITE_MAX_CAND) {
-        arr[*n].idx = idx;
-        arr[*n].cs = cs;
-        arr[*n].local = local;
-        arr[*n].ns = ns;
-        if (why != NULL) {
-            why[*n] = w;
-        }
-        (*n)++;
+    if (g_n_cand[kind] >= SUITE_MAX_CAND) {
+        g_cand_overflow = 1;
+        return;
     }
+    suite_call_t *c = &g_cand[kind][g_n_cand[kind]];
+    c->idx = idx;
+    c->cs = cs;
+    c->local = local;
+    c->ns = ns;
+    g_why[kind][g_n_cand[kind]] = w;
+    g_n_cand[kind]++;
 }
 
 /* An ordinary tick natively: keep the SUITE_TOP slowest and a reservoir sample. */
 static void other_tick(suite_t *s, long cs, long local, double ns)
 {
-    const suite_call_t c = {s->tick_idx, cs, local, ns};
+    const suite_call_t c = {s->idx[K_TICK], cs, local, ns};
     if (g_n_top < SUITE_TOP) {
         g_top[g_n_top++] = c;
     } else {
@@ -280,15 +405,24 @@ static void other_tick(suite_t *s, long cs, long local, double ns)
     }
 }
 
-/* One pb_push or pb_tick of the suite, as the mode wants it: alone between
- * callgrind's zero and a dump labelled "p IDX" / "t IDX" (dump), timed into
- * ns (SUITE_LIST), or just called. A macro, so that the call measured is
- * the planner's own, with no wrapper's instructions. */
-#define SUITE_CALL(s, rc, call, dump, kind, idx, ns)                                               \
+/* --measure: is the next call of this kind a candidate? (Then it is dumped.) */
+static int suite_dump(suite_t *s, int kind)
+{
+    const int d = s->mode == SUITE_MEASURE && s->next[kind] < g_n_cand[kind] &&
+                  g_cand[kind][s->next[kind]].idx == s->idx[kind];
+    s->next[kind] += d;
+    return d;
+}
+
+/* One planner call of the suite, as the mode wants it: alone between
+ * callgrind's zero and a dump labelled "K IDX" (dump), timed into ns
+ * (SUITE_LIST), or just called. A macro, so that the call measured is the
+ * planner's own, with no wrapper's instructions. */
+#define SUITE_CALL(s, rc, call, kind, ns)                                                          \
     do {                                                                                           \
-        if (dump) {                                                                                \
+        if (suite_dump((s), (kind))) {                                                             \
             char label_[48];                                                                       \
-            snprintf(label_, sizeof label_, kind " %ld", (idx));                                   \
+            snprintf(label_, sizeof label_, "%c %ld", k_kind_ch[(kind)], (s)->idx[(kind)]);        \
             CALLGRIND_ZERO_STATS;                                                                  \
             (rc) = (call);                                                                         \
             CALLGRIND_DUMP_STATS_AT(label_);                                                       \
@@ -301,7 +435,32 @@ static void other_tick(suite_t *s, long cs, long local, double ns)
         }                                                                                          \
     } while (0)
 
-static int suite_push(suite_t *s, long cs, int *pushed)
+/* A call that is always a candidate (push, end, stop): checked, listed,
+ * counted. LOCAL: the waypoint (push) or the tick of the case it comes at. */
+static int suite_listed(suite_t *s, int kind, long cs, long local, double ns, int rc)
+{
+    static const char *const names[K_KINDS] = {"tick", "push", "service", "end", "stop"};
+    if (rc != PB_OK) {
+        fprintf(stderr, "bench_core: suite case %ld: %s (%ld) failed: %d\n", cs, names[kind],
+                local, rc);
+        return -1;
+    }
+    if (s->mode == SUITE_LIST) {
+        add_cand(kind, s->idx[kind], cs, local, ns, names[kind]);
+    }
+    s->idx[kind]++;
+    return 0;
+}
+
+static int suite_end(suite_t *s, long cs, long local)
+{
+    int rc;
+    double ns = 0.0;
+    SUITE_CALL(s, rc, pb_end_stream(&g_planner), K_END, ns);
+    return suite_listed(s, K_END, cs, local, ns, rc);
+}
+
+static int suite_push(suite_t *s, long cs, long local, int *pushed)
 {
     const pbt_case_t *c = &g_suite_case;
     pb_waypoint_t wp;
@@ -310,26 +469,14 @@ static int suite_push(suite_t *s, long cs, int *pushed)
     }
     wp.speed_deg_s = c->speed[*pushed];
     wp.tag = (uint32_t)*pushed;
-    const int dump = s->mode == SUITE_MEASURE && s->next_p < g_n_cand_p &&
-                     g_cand_p[s->next_p].idx == s->push_idx;
     int rc;
     double ns = 0.0;
-    SUITE_CALL(s, rc, pb_push(&g_planner, &wp), dump, "p", s->push_idx, ns);
-    s->next_p += dump;
-    if (rc != PB_OK) {
-        fprintf(stderr, "bench_core: suite case %ld: pb_push(%d) failed: %d\n", cs, *pushed, rc);
+    SUITE_CALL(s, rc, pb_push(&g_planner, &wp), K_PUSH, ns);
+    if (suite_listed(s, K_PUSH, cs, *pushed, ns, rc) != 0) {
         return -1;
     }
-    if (s->mode == SUITE_LIST) {
-        add_cand(g_cand_p, &g_n_cand_p, NULL, s->push_idx, cs, *pushed, ns, "push");
-    }
-    s->push_idx++;
     (*pushed)++;
-    if (*pushed == c->n_wp && (rc = pb_end_stream(&g_planner)) != PB_OK) {
-        fprintf(stderr, "bench_core: suite case %ld: pb_end_stream failed: %d\n", cs, rc);
-        return -1;
-    }
-    return 0;
+    return *pushed == c->n_wp ? suite_end(s, cs, local) : 0;
 }
 
 static int suite_case(suite_t *s, long cs)
@@ -341,15 +488,28 @@ static int suite_case(suite_t *s, long cs)
         return -1;
     }
     const int eager = (int)(pbt_rand(&s->sched) % 2u);
-    int pushed = 1;
+    const long stop_at = pbt_rand(&s->stops) % SUITE_STOP_EVERY == 0u
+                             ? 1 + (long)(pbt_rand(&s->stops) % SUITE_STOP_TICKS)
+                             : -1;
+    int pushed = 1, stopped = 0;
     long stall = 0, local = 0;
-    if (c->n_wp == 1) {
-        (void)pb_end_stream(&g_planner);
+    if (c->n_wp == 1 && suite_end(s, cs, local) != 0) {
+        return -1;
     }
     for (;;) {
-        if (eager) {
+        if (local == stop_at) {
+            double ns = 0.0;
+            SUITE_CALL(s, rc, pb_stop(&g_planner), K_STOP, ns);
+            if (suite_listed(s, K_STOP, cs, local, ns, rc) != 0) {
+                return -1;
+            }
+            stopped = 1; /* the stream has ended: no more pushes */
+        }
+        if (stopped) {
+            /* nothing to push */
+        } else if (eager) {
             while (pushed < c->n_wp && pb_free_slots(&g_planner) > 0u) {
-                if (suite_push(s, cs, &pushed) != 0) {
+                if (suite_push(s, cs, local, &pushed) != 0) {
                     return -1;
                 }
             }
@@ -362,24 +522,29 @@ static int suite_case(suite_t *s, long cs)
             } else {
                 const int all = r >= 6u;
                 do {
-                    if (pb_free_slots(&g_planner) == 0u || suite_push(s, cs, &pushed) != 0) {
+                    if (pb_free_slots(&g_planner) == 0u ||
+                        suite_push(s, cs, local, &pushed) != 0) {
                         break;
                     }
                 } while (all && pushed < c->n_wp);
             }
         }
-        /* The planning context's step first (planner.h T2), not measured as
-         * the tick's: pb_tick only evaluates (T1). */
-        (void)pb_service(&g_planner);
+        /* The planning context's step first (planner.h T2), measured on its
+         * own when it plans: pb_tick only evaluates (T1). */
+        double ns = 0.0;
+        uint32_t plans0 = g_planner.plans_total;
+        SUITE_CALL(s, rc, pb_service(&g_planner), K_SERVICE, ns);
+        (void)rc; /* a failed lookahead plan is the tick's error when due */
+        s->plans_in_services += (long)(g_planner.plans_total - plans0);
+        if (s->mode == SUITE_LIST && g_planner.plans_total != plans0) {
+            add_cand(K_SERVICE, s->idx[K_SERVICE], cs, local + 1, ns, "plans");
+        }
+        s->idx[K_SERVICE]++;
         const int starts = !g_planner.active && g_planner.wp_n != g_planner.ho.done;
-        const uint32_t plans0 = g_planner.plans_total;
+        plans0 = g_planner.plans_total;
         const uint32_t free0 = pb_free_slots(&g_planner);
         pb_setpoint_t sp;
-        const int dump = s->mode == SUITE_MEASURE && s->next_t < g_n_cand_t &&
-                         g_cand_t[s->next_t].idx == s->tick_idx;
-        double ns = 0.0;
-        SUITE_CALL(s, rc, pb_tick(&g_planner, &sp), dump, "t", s->tick_idx, ns);
-        s->next_t += dump;
+        SUITE_CALL(s, rc, pb_tick(&g_planner, &sp), K_TICK, ns);
         if (rc < 0) {
             fprintf(stderr, "bench_core: suite case %ld: pb_tick failed: %d\n", cs, rc);
             return -1;
@@ -392,13 +557,14 @@ static int suite_case(suite_t *s, long cs)
                               : pb_free_slots(&g_planner) > free0 ? "ends a segment"
                                                                  : NULL;
             if (why != NULL) {
-                add_cand(g_cand_t, &g_n_cand_t, g_why_t, s->tick_idx, cs, local, ns, why);
+                add_cand(K_TICK, s->idx[K_TICK], cs, local, ns, why);
             } else {
                 other_tick(s, cs, local, ns);
             }
         }
-        s->tick_idx++;
+        s->idx[K_TICK]++;
         if (rc == PB_FINISHED) {
+            s->plans_total += (long)g_planner.plans_total;
             return 0;
         }
         if (local > 50000000L) {
@@ -420,6 +586,7 @@ static int suite_main(long cases, long seed, int mode, const char *path)
     memset(&s, 0, sizeof s);
     s.mode = mode;
     s.sched = (uint64_t)seed * 0xD1B54A32D192ED03ULL + 7u;
+    s.stops = (uint64_t)seed * 0xA0761D6478BD642FULL + 5u;
     s.pick = (uint64_t)seed * 0x2545F4914F6CDD1DULL + 3u;
     if (mode == SUITE_MEASURE) {
         FILE *f = fopen(path, "r");
@@ -430,15 +597,24 @@ static int suite_main(long cases, long seed, int mode, const char *path)
         char kind;
         long idx, cs, local;
         while (fscanf(f, " %c %ld %ld %ld%*[^\n]", &kind, &idx, &cs, &local) == 4) {
-            if (kind == 't') {
-                add_cand(g_cand_t, &g_n_cand_t, NULL, idx, cs, local, 0.0, NULL);
-            } else if (kind == 'p') {
-                add_cand(g_cand_p, &g_n_cand_p, NULL, idx, cs, local, 0.0, NULL);
+            const char *k = memchr(k_kind_ch, kind, sizeof k_kind_ch);
+            if (k != NULL) {
+                add_cand((int)(k - k_kind_ch), idx, cs, local, 0.0, NULL);
             }
         }
         fclose(f);
-        qsort(g_cand_t, (size_t)g_n_cand_t, sizeof g_cand_t[0], cmp_call);
-        qsort(g_cand_p, (size_t)g_n_cand_p, sizeof g_cand_p[0], cmp_call);
+        for (int k = 0; k < K_KINDS; k++) {
+            qsort(g_cand[k], (size_t)g_n_cand[k], sizeof g_cand[k][0], cmp_call);
+            /* A tick listed twice (slowest and sampled) once: a duplicate
+             * would stop suite_dump's walk through the sorted list there. */
+            long n = 0;
+            for (long i = 0; i < g_n_cand[k]; i++) {
+                if (n == 0 || g_cand[k][i].idx != g_cand[k][n - 1].idx) {
+                    g_cand[k][n++] = g_cand[k][i];
+                }
+            }
+            g_n_cand[k] = n;
+        }
         /* The requests' own cost: a dump of nothing, subtracted by bench.py. */
         CALLGRIND_ZERO_STATS;
         CALLGRIND_DUMP_STATS_AT("c 0");
@@ -450,6 +626,10 @@ static int suite_main(long cases, long seed, int mode, const char *path)
             return 1;
         }
     }
+    if (g_cand_overflow) {
+        fprintf(stderr, "bench_core: more than %d candidates of a kind\n", SUITE_MAX_CAND);
+        return 1;
+    }
     if (mode == SUITE_LIST) {
         FILE *f = fopen(path, "w");
         if (f == NULL) {
@@ -457,13 +637,12 @@ static int suite_main(long cases, long seed, int mode, const char *path)
             return 1;
         }
         /* kind, call number, case, call within the case (tick or waypoint), why, ns */
-        for (long i = 0; i < g_n_cand_p; i++) {
-            fprintf(f, "p %ld %ld %ld push %.0f\n", g_cand_p[i].idx, g_cand_p[i].cs, g_cand_p[i].local,
-                    g_cand_p[i].ns);
-        }
-        for (long i = 0; i < g_n_cand_t; i++) {
-            fprintf(f, "t %ld %ld %ld %s %.0f\n", g_cand_t[i].idx, g_cand_t[i].cs, g_cand_t[i].local,
-                    g_why_t[i], g_cand_t[i].ns);
+        for (int k = 0; k < K_KINDS; k++) {
+            for (long i = 0; i < g_n_cand[k]; i++) {
+                const suite_call_t *c = &g_cand[k][i];
+                fprintf(f, "%c %ld %ld %ld %s %.0f\n", k_kind_ch[k], c->idx, c->cs, c->local,
+                        g_why[k][i], c->ns);
+            }
         }
         for (long i = 0; i < g_n_top; i++) {
             fprintf(f, "t %ld %ld %ld slowest-natively %.0f\n", g_top[i].idx, g_top[i].cs,
@@ -477,15 +656,21 @@ static int suite_main(long cases, long seed, int mode, const char *path)
     }
     printf("suite_cases: %ld\n", cases);
     printf("suite_seed: %ld\n", seed);
-    printf("suite_tick_calls: %ld\n", s.tick_idx);
-    printf("suite_push_calls: %ld\n", s.push_idx);
+    printf("suite_tick_calls: %ld\n", s.idx[K_TICK]);
+    printf("suite_push_calls: %ld\n", s.idx[K_PUSH]);
+    printf("suite_service_calls: %ld\n", s.idx[K_SERVICE]);
+    printf("suite_end_calls: %ld\n", s.idx[K_END]);
+    printf("suite_stop_calls: %ld\n", s.idx[K_STOP]);
     printf("suite_plans_in_ticks: %ld\n", s.plans_in_ticks);
+    printf("suite_plans_in_services: %ld\n", s.plans_in_services);
+    printf("suite_plans_total: %ld\n", s.plans_total);
     if (mode == SUITE_LIST) {
-        printf("suite_candidates: %ld ticks, %ld pushes\n",
-               g_n_cand_t + g_n_top + g_n_sample, g_n_cand_p);
+        printf("suite_candidates: %ld ticks, %ld pushes, %ld services\n",
+               g_n_cand[K_TICK] + g_n_top + g_n_sample, g_n_cand[K_PUSH], g_n_cand[K_SERVICE]);
     }
     if (mode == SUITE_MEASURE) {
-        printf("suite_dumped: %ld ticks, %ld pushes\n", s.next_t, s.next_p);
+        printf("suite_dumped: %ld ticks, %ld pushes, %ld services, %ld ends, %ld stops\n",
+               s.next[K_TICK], s.next[K_PUSH], s.next[K_SERVICE], s.next[K_END], s.next[K_STOP]);
     }
     return 0;
 }
@@ -505,6 +690,7 @@ static int path_main(long n, long seed)
     for (int j = 0; j < PB_JOINTS; j++) {
         q[j] = (pb_real_t)0;
     }
+    g_mark_i = 0u;
     if (pb_init(&g_planner, &cfg, q) != PB_OK) {
         return 1;
     }
@@ -524,18 +710,23 @@ static int path_main(long n, long seed)
             }
             wp.speed_deg_s = (pb_real_t)0;
             wp.tag = 0u;
-            if ((rc = pb_push(&g_planner, &wp)) != PB_OK) {
+            if ((rc = bench_push(&wp)) != PB_OK) {
                 fprintf(stderr, "bench_core: --path: pb_push(%ld) failed: %d\n", pushed + 1, rc);
                 return 1;
             }
             g_push_calls++;
-            if (++pushed == n && pb_end_stream(&g_planner) != PB_OK) {
-                return 1;
+            g_waypoints++;
+            if (++pushed == n) {
+                g_end_calls++;
+                if (bench_end() != PB_OK) {
+                    return 1;
+                }
             }
         }
         pb_setpoint_t sp;
-        rc = pb_step(&g_planner, &sp);
+        rc = bench_step(&sp);
         g_tick_calls++;
+        g_service_calls++;
         if (rc < 0 || ++ticks > BENCH_MAX_TICKS) {
             fprintf(stderr, "bench_core: --path: pb_tick failed: %d\n", rc);
             return 1;
@@ -544,20 +735,29 @@ static int path_main(long n, long seed)
     printf("path_waypoints: %ld\n", n);
     printf("path_seed: %ld\n", seed);
     printf("path_time_s: %.6f\n", (double)ticks / (double)cfg.rate_hz);
-    printf("push_calls_total: %lu\n", g_push_calls);
-    printf("tick_calls_total: %lu\n", g_tick_calls);
+    print_totals();
     return 0;
 }
 
 int main(int argc, char **argv)
 {
+    const int planning = argc >= 3 && strcmp(argv[argc - 1], "--planning") == 0;
+    argc -= planning;
     if (argc == 4 && strcmp(argv[1], "--path") == 0) {
         const long n = strtol(argv[2], NULL, 10), seed = strtol(argv[3], NULL, 10);
         if (n < 1 || n > 100000 || seed < 0) {
             fprintf(stderr, "%s: --path N SEED: 1 <= N <= 100000, SEED >= 0\n", argv[0]);
             return 2;
         }
-        return path_main(n, seed);
+        if (!planning) {
+            return path_main(n, seed);
+        }
+        g_mark_mode = MARK_RECORD;
+        if (path_main(n, seed) != 0) {
+            return 1;
+        }
+        g_mark_mode = MARK_MEASURE;
+        return path_main(n, seed) != 0 || print_planning() != 0;
     }
     if (argc >= 4 && strcmp(argv[1], "--suite") == 0) {
         const long cases = strtol(argv[2], NULL, 10), seed = strtol(argv[3], NULL, 10);
@@ -599,10 +799,13 @@ int main(int argc, char **argv)
     }
     make_waypoints(wps);
 
-    /* Warm-up run (caches, page faults); also the reference result. */
+    /* Warm-up run (caches, page faults); also the reference result, and
+     * with --planning the run that records which pb_service calls plan. */
+    g_mark_mode = planning ? MARK_RECORD : MARK_OFF;
     if (run_once(&cfg, q0, wps, &first) != 0) {
         return 1;
     }
+    g_mark_mode = planning ? MARK_MEASURE : MARK_OFF;
 
     for (k = 0; k < runs; ++k) {
         if (run_once(&cfg, q0, wps, &r) != 0) {
@@ -633,9 +836,8 @@ int main(int argc, char **argv)
         printf(" %.6f", (double)first.last.q_deg[j]);
     }
     printf("\n");
-    printf("push_calls_total: %lu\n", g_push_calls);
-    printf("tick_calls_total: %lu\n", g_tick_calls);
+    print_totals();
     printf("push_ns_median: %.1f\n", median(g_push_ns, (size_t)runs));
-    printf("tick_ns_median: %.1f\n", median(g_tick_ns, (size_t)runs));
-    return 0;
+    printf("step_ns_median: %.1f\n", median(g_tick_ns, (size_t)runs));
+    return planning ? print_planning() : 0;
 }

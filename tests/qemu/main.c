@@ -23,7 +23,16 @@
 ///
 ///     calib,INSTRUCTIONS,COUNTS             a loop of known length
 ///     bench,NAME,PUSHES,PUSH_COUNTS,END_COUNTS,TICKS,TICK_COUNTS,STUB_COUNTS,
-///           MAX_TICK_COUNTS,MAX_PUSH_COUNTS
+///           MAX_TICK_COUNTS,MAX_PUSH_COUNTS,PLAN_SERVICES,PLAN_SERVICE_COUNTS,
+///           MAX_SERVICE_COUNTS
+///
+/// TICK_COUNTS is the loop of pb_step (pb_service + pb_tick, one context),
+/// STUB_COUNTS the same loop around a stub; MAX_TICK_COUNTS the largest
+/// pb_tick alone (the tick context, planner.h T1). Since issue 13 the pushes
+/// plan only the next segment (T2) and pb_service the rest: PLAN_SERVICES is
+/// how many pb_service calls planned (plans_total changed), PLAN_SERVICE_COUNTS
+/// their counts (each call timed on its own), MAX_SERVICE_COUNTS the largest
+/// pb_service.
 ///     stack,BYTES                           deepest stack below bench()'s frame
 ///                                           (bench_case and the planner calls)
 ///
@@ -143,7 +152,7 @@ int pbq_stub_tick(pb_planner_t *p, pb_setpoint_t *out);
 typedef int (*pbq_tick_fn)(pb_planner_t *p, pb_setpoint_t *out);
 
 /// Counts while calling fn up to `limit` times or until PB_FINISHED. Kept
-/// out of line and unspecialised (noipa), so pb_tick and the stub run
+/// out of line and unspecialised (noipa), so pb_step and the stub run
 /// through the very same loop.
 static __attribute__((noipa)) uint32_t tick_loop(pbq_tick_fn fn, uint32_t limit,
                                                  uint32_t *ticks, int *status)
@@ -167,12 +176,13 @@ static __attribute__((noipa)) uint32_t tick_loop(pbq_tick_fn fn, uint32_t limit,
 
 typedef struct {
     uint32_t pushes, push_counts, end_counts, ticks, tick_counts, stub_counts, max_tick_counts;
-    uint32_t max_push_counts;
+    uint32_t max_push_counts, plan_services, plan_service_counts, max_service_counts;
 } bench_t;
 
-/// One case: pushes and pb_end_stream timed one by one, the tick loop as a
-/// whole (per_tick = 0; then the same loop around the stub, as often) or
-/// every tick on its own for the largest (per_tick = 1).
+/// One case: pushes and pb_end_stream timed one by one, the pb_step loop as
+/// a whole (per_tick = 0; then the same loop around the stub, as often) or
+/// every pb_service and pb_tick on its own (per_tick = 1): the largest of
+/// each, and the sum over the pb_service calls that plan.
 static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
 {
     pb_config_t cfg;
@@ -211,7 +221,16 @@ static int bench_case(const pbq_case_t *c, int per_tick, bench_t *b)
     }
     if (per_tick) {
         while (status != PB_FINISHED && b->ticks < PBQ_MAX_TICKS) {
-            (void)pb_service(&g_planner); /* the planning context's, not timed (planner.h T1) */
+            /* The planning context's step, timed apart from the tick's (T1). */
+            const uint32_t plans0 = g_planner.plans_total;
+            t0 = PBQ_CYCLES;
+            (void)pb_service(&g_planner);
+            const uint32_t ds = PBQ_CYCLES - t0;
+            b->max_service_counts = ds > b->max_service_counts ? ds : b->max_service_counts;
+            if (g_planner.plans_total != plans0) {
+                b->plan_services++;
+                b->plan_service_counts += ds;
+            }
             t0 = PBQ_CYCLES;
             status = pb_tick(&g_planner, &sp);
             const uint32_t d = PBQ_CYCLES - t0;
@@ -254,11 +273,13 @@ static int bench(void)
         }
         const uintptr_t l = pbq_stack_low();
         low = l < low ? l : low;
-        printf("bench,%s,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu\n", c->name, (unsigned long)whole.pushes,
-               (unsigned long)whole.push_counts, (unsigned long)whole.end_counts,
-               (unsigned long)whole.ticks, (unsigned long)whole.tick_counts,
-               (unsigned long)whole.stub_counts, (unsigned long)each.max_tick_counts,
-               (unsigned long)whole.max_push_counts);
+        printf("bench,%s,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu,%lu\n", c->name,
+               (unsigned long)whole.pushes, (unsigned long)whole.push_counts,
+               (unsigned long)whole.end_counts, (unsigned long)whole.ticks,
+               (unsigned long)whole.tick_counts, (unsigned long)whole.stub_counts,
+               (unsigned long)each.max_tick_counts, (unsigned long)whole.max_push_counts,
+               (unsigned long)each.plan_services, (unsigned long)each.plan_service_counts,
+               (unsigned long)each.max_service_counts);
         pbq_stack_paint();
     }
     printf("stack,%lu\n", (unsigned long)(top - low));

@@ -60,13 +60,18 @@ bench (make bench): runs each image with -icount shift=0 (one guest
 instruction per virtual nanosecond) and the argument "bench"; the image
 counts the MPS2 FPGAIO 25 MHz counter around the planner calls (one count per
 40 instructions, checked against a loop of known length). Prints, for the
-paper benchmark, the mean instructions per pb_tick() (the tick loop counted
-once around pb_tick and once around a 2-instruction stub, the difference
-plus 2: pb_tick's own, as callgrind counts it on the host) and per
-pb_push(); the largest single pb_tick and pb_push over all cases (+-1 count);
-for the Cortex-M4F image the share of a 1 kHz period at 168 MHz, one
-instruction per cycle; the deepest stack below the bench loop; and the
-image's flash and RAM (arm-none-eabi-size, the core's share from the map).
+paper benchmark, the mean instructions per pb_step() = pb_service() +
+pb_tick() (the single-context loop counted once around pb_step and once
+around a 2-instruction stub, the difference plus 2: pb_step's own, as
+callgrind counts a function on the host), per pb_push(), and the planning
+per waypoint: since issue 13 pb_push plans only the next segment and
+pb_service() the rest (planner.h T2), so that is pb_push + pb_end_stream +
+the pb_service calls that plan (each timed on its own, +-1 count each), over
+the waypoints; the largest single pb_tick (the tick context alone),
+pb_push and pb_service over all cases (+-1 count); for the Cortex-M4F image
+the share of a 1 kHz period at 168 MHz, one instruction per cycle; the
+deepest stack below the bench loop; and the image's flash and RAM
+(arm-none-eabi-size, the core's share from the map).
 Raw image output: OUT/qemu-NAME.txt.
 
 check reads the waypoint files and the host planner's output with the
@@ -418,34 +423,45 @@ def bench(args):
         if abs(per_count - 40.0) > 0.01:
             die("%s: %.3f instructions per count, expected 40 (is -icount shift=0 on?)"
                 % (name, per_count))
-        pushes, push_c, end_c, ticks, tick_c, stub_c = rows["paper_formula2"][:6]
+        (pushes, push_c, end_c, ticks, tick_c, stub_c, _, _, plan_n, plan_c,
+         _) = rows["paper_formula2"]
         # The loop around the stub (2 instructions) as often: what remains
-        # is pb_tick's own instructions, as callgrind counts them on the host.
-        tick_i = (tick_c - stub_c) * per_count / ticks + STUB_INSTRUCTIONS
+        # is pb_step's own instructions, as callgrind counts them on the host.
+        step_i = (tick_c - stub_c) * per_count / ticks + STUB_INSTRUCTIONS
         loop_i = stub_c * per_count / ticks - STUB_INSTRUCTIONS
         push_i = push_c * per_count / pushes
-        worst = max(r[6] for r in rows.values()) * per_count
-        worst_push = max(r[7] for r in rows.values()) * per_count
-        worst_push_case = max(rows, key=lambda k: rows[k][7])
-        worst_case = max(rows, key=lambda k: rows[k][6])
+        plan_i = (push_c + end_c + plan_c) * per_count / pushes
+
+        def largest(col):
+            case = max(rows, key=lambda k: rows[k][col])
+            return rows[case][col] * per_count, case
+        worst, worst_case = largest(6)
+        worst_push, worst_push_case = largest(7)
+        worst_service, worst_service_case = largest(10)
         flash, ram = image_size(args.size, elf)
         print("%s (%s):" % (name, machine))
-        print("  paper benchmark: %.0f instructions per pb_step (pb_service + pb_tick, mean of %d; the calling loop's "
-              "%.0f more not counted), %.0f per pb_push (mean of %d), %.0f for pb_end_stream"
-              % (tick_i, ticks, loop_i, push_i, pushes, end_c * per_count))
+        print("  paper benchmark: %.0f instructions per pb_step (pb_service + pb_tick, mean of %d; "
+              "the calling loop's %.0f more not counted), %.0f per pb_push (mean of %d), %.0f for "
+              "pb_end_stream" % (step_i, ticks, loop_i, push_i, pushes, end_c * per_count))
+        print("  paper benchmark: %.0f planning instructions per waypoint (pb_push + pb_end_stream + "
+              "the %d pb_service calls that plan, over %d waypoints)" % (plan_i, plan_n, pushes))
         print("  largest single call over %d cases: pb_tick %.0f instructions (%s), pb_push %.0f "
-              "(%s), each +-%.0f" % (len(rows), worst, worst_case, worst_push, worst_push_case,
-                                     per_count))
+              "(%s), pb_service %.0f (%s), each +-%.0f"
+              % (len(rows), worst, worst_case, worst_push, worst_push_case, worst_service,
+                 worst_service_case, per_count))
         if name in BEFORE:
             b = BEFORE[name]
-            print("  before (8939881): pb_tick %.0f, pb_push %.0f (paper, means); largest tick %.0f, "
-                  "largest pb_push %.0f" % b)
+            print("  before (8939881, pb_push planned every segment, pb_tick was the whole tick): "
+                  "pb_tick %.0f, pb_push %.0f (paper, means); largest tick %.0f, largest pb_push %.0f"
+                  % b)
         if name == args.share_target:
-            print("  at %g MHz, 1 instruction per cycle: %.2f %% of a %g Hz period "
-                  "(largest tick %.2f %%)"
-                  % (args.clock_mhz, 100 * tick_i / period, args.rate, 100 * worst / period))
-            print("  one pb_push (mean) takes %.1f %% of that period, the largest %.1f %%"
-                  % (100 * push_i / period, 100 * worst_push / period))
+            print("  at %g MHz, 1 instruction per cycle: one pb_step (mean) takes %.2f %% of a %g Hz "
+                  "period, the largest pb_tick %.2f %%"
+                  % (args.clock_mhz, 100 * step_i / period, args.rate, 100 * worst / period))
+            print("  planning per waypoint (mean) takes %.1f %% of that period, the largest "
+                  "pb_push %.1f %%, the largest pb_service %.1f %%"
+                  % (100 * plan_i / period, 100 * worst_push / period,
+                     100 * worst_service / period))
         core_flash, core_ram = core_share(elf[:-len(".elf")] + ".map")
         planner = symbol_size(args.nm, elf, "g_planner")
         print("  image %s: flash %d bytes (the core's %d), RAM %d bytes static (the core's %d, "
