@@ -62,11 +62,16 @@
 /// (brake.h), which pb_tick() then evaluates, O(1) per joint. Every loop is
 /// bounded. plans_total (pb_planner_t) counts the plans;
 /// tests/unit/core/test_bounded_work.c checks these bounds over random
-/// streams that starve the planner, and `make bench` reports the most
-/// instructions one pb_tick() / pb_push() call took
-/// (tests/bench/bench_core.c). Every search is bounded (bisect.h: kinks,
-/// PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS fallback; R4 at most 64
-/// attempts).
+/// streams that starve the planner, and `make bench` measures the cost
+/// (tests/bench/bench_core.c; callgrind, host double build): pb_tick() 324
+/// instructions (paper case, mean), the largest 4,171 (a segment start; 100
+/// random cases of the property suite, seed 1); planning 18,160 per
+/// waypoint in the calls that plan (pb_push, pb_end_stream and the
+/// pb_service calls that plan; paper case), 103,199 with pb_step's
+/// pb_service every tick (106 a call, most plan nothing); the largest
+/// planning call 81,583 (a pb_service), pb_push 29,344. Every search is
+/// bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS
+/// fallback; R4 at most 64 attempts).
 #ifndef PARABLEND_PLANNER_H
 #define PARABLEND_PLANNER_H
 
