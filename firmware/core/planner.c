@@ -393,10 +393,15 @@ static int plan_rest(pb_planner_t *p)
     return rc;
 }
 
-/// The next segment's variants (T2): to rest, then with its lookahead when
-/// that is known (the last segment of an ended stream: the same plan).
-/// The lookahead plan's failure is returned and not published: the caller
-/// decides (pb_push and pb_end_stream refuse, pb_service publishes it).
+/// The next segment's variants (T2). When the waypoint after it is known,
+/// the lookahead variant is the one the tick will take, so it alone is
+/// planned: one plan per segment while the stream keeps ahead. The to-rest
+/// variant (R5) is planned while the waypoint after it is not yet known (a
+/// starved tick only selects it), and when the lookahead plan fails, so
+/// that the tick still has a segment to start. The last segment of an ended
+/// stream is the to-rest plan itself. The lookahead plan's failure is
+/// returned and not published: the caller decides (pb_push and
+/// pb_end_stream refuse, pb_service publishes it).
 static int plan_next(pb_planner_t *p)
 {
     pb_handoff_t *h = &p->ho;
@@ -405,7 +410,6 @@ static int plan_next(pb_planner_t *p)
     if (p->qs_want || p->ho.qs_req != 0u || (int32_t)(p->wp_n - p->nx) <= 0) {
         return PB_OK;
     }
-    const int rr = plan_rest(p);
     if (pb_ho_has(h, PB_HO_NORMAL, p->nx)) {
         return (int)h->var_rc[PB_HO_NORMAL]; /* a failure stays (pb_service) */
     }
@@ -413,9 +417,12 @@ static int plan_next(pb_planner_t *p)
         const int rc = plan_slot(p, 0u, 1);
         if (rc == PB_OK) {
             prepare(p, PB_HO_NORMAL);
+            return PB_OK;
         }
+        (void)plan_rest(p); /* its own failure, if any, is published for the tick */
         return rc;
     }
+    const int rr = plan_rest(p);
     if (p->ended && rr == PB_OK) {
         for (int j = 0; j < PB_JOINTS; j++) {
             p->norm_v_deg_s[j] = PB_R(0.0); /* the last segment ends at rest */

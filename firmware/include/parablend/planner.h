@@ -39,12 +39,14 @@
 ///       polynomial piece per joint (preparing a piece that starts inside
 ///       the segment, O(1)), applies posted commands, and never plans.
 ///  (T2) Lazy planning: the planning side plans only the NEXT segment (the
-///       one after the running one), in two variants: to rest (R5) as soon
-///       as its waypoint is there, and with its lookahead (R1) when the
-///       waypoint after it is there or the stream has ended. A tick that
-///       must start a segment takes the lookahead variant if it is ready,
-///       else the to-rest one (starved, R5: only a selection). Later
-///       waypoints wait in the ring, unplanned, as lookahead.
+///       one after the running one), in up to two variants: with its
+///       lookahead (R1) when the waypoint after it is there or the stream
+///       has ended, and to rest (R5) while that waypoint is not yet there
+///       (or the lookahead plan failed). A stream that keeps ahead of the
+///       motion costs one plan per segment. A tick that must start a
+///       segment takes the lookahead variant if it is ready, else the
+///       to-rest one (starved, R5: only a selection). Later waypoints wait
+///       in the ring, unplanned, as lookahead.
 ///  (T3) pb_stop() and pb_quick_stop() post commands that take effect at the
 ///       next tick boundary; pb_free_slots() and pb_push() see their effect
 ///       at once.
