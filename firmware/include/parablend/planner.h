@@ -67,11 +67,11 @@
 /// streams that starve the planner, and `make bench` measures the cost
 /// (tests/bench/bench_core.c; callgrind, host double build): pb_tick() 324
 /// instructions (paper case, mean), the largest 4,171 (a segment start; 100
-/// random cases of the property suite, seed 1); planning 18,160 per
+/// random cases of the property suite, seed 1); planning 13,337 per
 /// waypoint in the calls that plan (pb_push, pb_end_stream and the
-/// pb_service calls that plan; paper case), 103,199 with pb_step's
-/// pb_service every tick (106 a call, most plan nothing); the largest
-/// planning call 81,583 (a pb_service), pb_push 29,344. Every search is
+/// pb_service calls that plan, each segment's pieces prepared there; paper
+/// case), 10,272 on a random 150-waypoint path; the largest planning call
+/// 62,594 (a pb_service), pb_push 29,314. Every search is
 /// bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS
 /// fallback; R4 at most 64 attempts).
 #ifndef PARABLEND_PLANNER_H
