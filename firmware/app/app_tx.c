@@ -8,16 +8,20 @@
 
 #include <string.h>
 
-int pb_appi_send(pb_app_t *a, uint32_t dbc_id, const uint8_t *d, uint8_t len)
+/* EBUSY and ELINK are transient (port.h): the frame stays due or is
+ * dropped, as C3 says for each kind, and the clock runs on. Anything else
+ * faults the device (app_state.c, pb_appi_settle_port). */
+static int note_port_rc(pb_app_t *a, int rc)
 {
-    const int rc = a->port.can_send(a->port.ctx, pb_proto_id(a->base, dbc_id), d, len);
-    /* EBUSY and ELINK are transient (port.h): the frame stays due or is
-     * dropped, as C3 says for each kind, and the clock runs on. Anything
-     * else faults the device (app_state.c, pb_appi_settle_port). */
     if (rc < 0 && rc != PB_ERR_PORT_BUSY && rc != PB_ERR_PORT_LINK) {
         a->bus_error = 1u;
     }
     return rc;
+}
+
+int pb_appi_send(pb_app_t *a, uint32_t dbc_id, const uint8_t *d, uint8_t len)
+{
+    return note_port_rc(a, a->port.can_send(a->port.ctx, pb_proto_id(a->base, dbc_id), d, len));
 }
 
 void pb_appi_reject(pb_app_t *a, uint32_t can_id, uint8_t reason, uint8_t sel, uint16_t seq, uint16_t info)
@@ -194,7 +198,7 @@ void pb_appi_flush_setpoints(pb_app_t *a)
     }
 }
 
-void pb_appi_tx_flush(pb_app_t *a)
+static void queue_due(pb_app_t *a)
 {
     pb_appi_flush_setpoints(a);
     if (a->timing_due && !a->bus_error) {
@@ -212,6 +216,15 @@ void pb_appi_tx_flush(pb_app_t *a)
         send_progress(a);
     }
     send_report(a);
+}
+
+void pb_appi_tx_flush(pb_app_t *a)
+{
+    queue_due(a);
+    /* Once per tick or poll, after its frames (port.h can_flush). */
+    if (a->port.can_flush != NULL) {
+        (void)note_port_rc(a, a->port.can_flush(a->port.ctx));
+    }
 }
 
 #else

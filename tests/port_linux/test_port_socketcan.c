@@ -169,7 +169,8 @@ static void test_vcan_present(void **state)
     pb_port_t port;
     open_sc(&sc, &port, BASE);
     assert_true(sc.fd >= 0);
-    assert_true(port.ctx == &sc && port.can_send != NULL && port.can_recv != NULL && port.now_us != NULL);
+    assert_true(port.ctx == &sc && port.can_send != NULL && port.can_flush != NULL && port.can_recv != NULL &&
+                port.now_us != NULL);
     pb_sc_close(&sc);
 }
 
@@ -212,6 +213,12 @@ static void test_roundtrip(void **state)
     assert_int_equal(ph.can_send(ph.ctx, BASE + 0xAu, wp, 8), 0);
     assert_int_equal(ph.can_send(ph.ctx, BASE + 0x1u, NULL, 0), 0);
     assert_int_equal(ph.can_send(ph.ctx, BASE + 0x0u, ctl, 3), 0);
+    /* Queued in the port's batch until the flush (port.h can_flush). */
+    settle();
+    assert_int_equal(pd.can_recv(pd.ctx, &id, d, &len), 0);
+    assert_int_equal(host.tx_n, 3);
+    assert_int_equal(ph.can_flush(ph.ctx), 0);
+    assert_int_equal(host.tx_n, 0);
 
     memset(d, 0xAA, sizeof d);
     assert_int_equal(recv_wait(&dev, &pd, &id, d, &len, RX_WAIT_MS), 1);
@@ -234,6 +241,7 @@ static void test_roundtrip(void **state)
     /* and back: the device's STATUS reaches the host, not the device itself */
     const uint8_t st[8] = {1, 0x13, 16, 0xFF, 0xFF, 0, 0, 0};
     assert_int_equal(pd.can_send(pd.ctx, BASE + 0x7u, st, 8), 0);
+    assert_int_equal(pd.can_flush(pd.ctx), 0);
     assert_int_equal(recv_wait(&host, &ph, &id, d, &len, RX_WAIT_MS), 1);
     assert_int_equal(id, BASE + 0x7u);
     assert_int_equal(len, 8);
@@ -301,8 +309,9 @@ static void test_rx_overflow(void **state)
     uint8_t d[8] = {0};
     for (int i = 0; i < BURST; i++) {
         d[0] = (uint8_t)i;
-        assert_int_equal(ph.can_send(ph.ctx, BASE + 0xAu, d, 8), 0);
+        assert_int_equal(ph.can_send(ph.ctx, BASE + 0xAu, d, 8), 0); /* a full batch flushes itself */
     }
+    assert_int_equal(ph.can_flush(ph.ctx), 0);
     settle(); /* the whole burst has reached the socket (queued or dropped) */
     /* The frames queued before the first drop carry no drop count yet. */
     uint32_t id = 0;
@@ -318,6 +327,7 @@ static void test_rx_overflow(void **state)
     /* The next frame brings the count: first the report, then the frame. */
     const uint8_t marker[8] = {0xEE, 1, 2, 3, 4, 5, 6, 7};
     assert_int_equal(ph.can_send(ph.ctx, BASE + 0xBu, marker, 8), 0);
+    assert_int_equal(ph.can_flush(ph.ctx), 0);
     assert_int_equal(recv_wait(&dev, &pd, &id, d, &len, RX_WAIT_MS), -PB_PORT_EOVERFLOW);
     assert_int_equal(dev.drops, (uint32_t)(BURST - queued));
     memset(d, 0, sizeof d);
@@ -334,6 +344,7 @@ static void test_rx_overflow(void **state)
         const uint8_t hb[2] = {(uint8_t)i, PB_PROTO_VERSION};
         assert_int_equal(ph.can_send(ph.ctx, BASE + 0x9u, hb, 2), 0);
     }
+    assert_int_equal(ph.can_flush(ph.ctx), 0);
     settle();
     int frames = 0;
     for (int k = 0; k < 1000 && app.rx_overflows == 0u; k++) {
@@ -341,6 +352,7 @@ static void test_rx_overflow(void **state)
         if (app.rx_overflows == 0u) {
             const uint8_t hb[2] = {0xEE, PB_PROTO_VERSION}; /* brings the count */
             assert_int_equal(ph.can_send(ph.ctx, BASE + 0x9u, hb, 2), 0);
+            assert_int_equal(ph.can_flush(ph.ctx), 0);
             struct pollfd p = {dev.fd, POLLIN, 0};
             (void)poll(&p, 1, 100);
         }
@@ -364,10 +376,13 @@ static void test_send_recv_errors(void **state)
     assert_int_equal(port.can_send(&sc, BASE, d, 9), -PB_PORT_EIO);
     assert_int_equal(port.can_send(&sc, BASE, NULL, 1), -PB_PORT_EIO);
     assert_int_equal(port.can_send(NULL, BASE, d, 8), -PB_PORT_EIO);
+    assert_int_equal(port.can_flush(NULL), -PB_PORT_EIO);
+    assert_int_equal(sc.tx_n, 0); /* refused frames are not queued */
     assert_int_equal(port.can_recv(&sc, NULL, buf, &len), -PB_PORT_EIO);
     assert_int_equal(port.can_recv(NULL, &id, buf, &len), -PB_PORT_EIO);
     pb_sc_close(&sc);
     assert_int_equal(port.can_send(&sc, BASE, d, 8), -PB_PORT_EIO);
+    assert_int_equal(port.can_flush(&sc), -PB_PORT_EIO);
     assert_int_equal(port.can_recv(&sc, &id, buf, &len), -PB_PORT_EIO);
 }
 
@@ -395,26 +410,49 @@ static void test_tx_full_is_busy(void **state)
     pb_port_t port;
     open_sc(&sc, &port, BASE);
     const uint8_t d[8] = {0};
-    int ok = 0, busy = 0, other = 0;
+    /* One frame and a flush at a time, as the app sends a tick's frames. */
+    int ok = 0, busy = 0, other = 0, flush_busy = 0;
     for (int i = 0; i < 20; i++) {
         const int rc = port.can_send(&sc, BASE + 0x7u, d, 8);
         if (rc == 0) {
             assert_int_equal(busy, 0); /* no success after the queue is full */
             ok++;
+            if (port.can_flush(&sc) == -PB_PORT_EBUSY) flush_busy++;
         } else if (rc == -PB_PORT_EBUSY) {
             busy++;
         } else {
             other++;
         }
     }
-    printf("tx full: %d frames queued, then %d x -PB_PORT_EBUSY, %d other\n", ok, busy, other);
-    /* 64 bytes of 16-byte struct can_frame */
-    assert_int_equal(ok, 4);
-    assert_int_equal(busy, 16);
+    printf("tx full: %d frames queued, the last kept by a refused flush, then %d x -PB_PORT_EBUSY, %d other\n",
+           ok, busy, other);
+    /* 64 bytes of 16-byte struct can_frame: 4 go out, the 5th stays in the
+     * port's batch (a refused flush keeps it), then can_send says EBUSY. */
+    assert_int_equal(ok, 5);
+    assert_int_equal(flush_busy, 1);
+    assert_int_equal(busy, 15);
     assert_int_equal(other, 0);
-    /* Queue back: sending works again. */
+    assert_int_equal(sc.tx_n, 1);
+    assert_int_equal(sc.tx_busy, 16u);
+    /* Queue back: the kept frame goes first, then sending works again. */
     assert_int_equal(SHF("tc qdisc del dev %s root", ch), 0);
     assert_int_equal(port.can_send(&sc, BASE + 0x7u, d, 8), 0);
+    assert_int_equal(sc.tx_n, 1);
+    assert_int_equal(port.can_flush(&sc), 0);
+    assert_int_equal(sc.tx_n, 0);
+
+    /* A batch the queue takes only in part: one sendmmsg() sends what fits,
+     * the rest stays queued, in order, for the next flush. */
+    assert_int_equal(SHF("tc qdisc add dev %s root plug limit 64", ch), 0);
+    for (int i = 0; i < 6; i++) assert_int_equal(port.can_send(&sc, BASE + 0x7u, d, 8), 0);
+    assert_int_equal(port.can_flush(&sc), -PB_PORT_EBUSY);
+    assert_int_equal(sc.tx_n, 2);
+    assert_int_equal(port.can_send(&sc, BASE + 0x7u, d, 8), -PB_PORT_EBUSY); /* not queued */
+    assert_int_equal(sc.tx_n, 2);
+    assert_int_equal(SHF("tc qdisc del dev %s root", ch), 0);
+    assert_int_equal(port.can_flush(&sc), 0);
+    assert_int_equal(sc.tx_n, 0);
+    assert_int_equal(sc.tx_down + sc.tx_errors, 0u);
     pb_sc_close(&sc);
 }
 
@@ -432,7 +470,7 @@ static void test_link_down_is_transient(void **state)
     pb_port_t port, ph;
     open_pair(&sc, &port, &host, &ph);
     const uint8_t d[8] = {0};
-    int rc[30];
+    int rc[30], rf[30];
     for (int i = 0; i < 30; i++) {
         if (i == 10) {
             assert_int_equal(SHF("ip link set dev %s down", ch), 0);
@@ -441,10 +479,15 @@ static void test_link_down_is_transient(void **state)
             assert_int_equal(SHF("ip link set dev %s up", ch), 0);
         }
         rc[i] = port.can_send(&sc, BASE + 0x7u, d, 8);
+        rf[i] = port.can_flush(&sc);
     }
+    /* The first frame after the link went down is queued and dropped by
+     * its flush (as the kernel drops its queue); once a send found the link
+     * down, can_send sends at once and refuses each frame until one goes
+     * out again. */
     for (int i = 0; i < 30; i++) {
-        if (rc[i] != ((i >= 10 && i < 20) ? -PB_PORT_ELINK : 0)) {
-            fail_msg("send %d (link %s): %d", i, (i >= 10 && i < 20) ? "down" : "up", rc[i]);
+        if (rc[i] != ((i > 10 && i < 20) ? -PB_PORT_ELINK : 0) || rf[i] != (i == 10 ? -PB_PORT_ELINK : 0)) {
+            fail_msg("send %d (link %s): %d, flush %d", i, (i >= 10 && i < 20) ? "down" : "up", rc[i], rf[i]);
         }
     }
     assert_int_equal(sc.tx_down, 10u);
@@ -469,6 +512,7 @@ static void test_link_down_is_transient(void **state)
     assert_int_equal(host.rx_down, (uint32_t)down);
     /* And the other way, on the socket that sent. */
     assert_int_equal(ph.can_send(&host, BASE + 0x9u, d, 2), 0);
+    assert_int_equal(ph.can_flush(&host), 0);
     int down_dev = 0;
     while ((r = recv_wait(&sc, &port, &id, buf, &len, RX_WAIT_MS)) == -PB_PORT_ELINK) {
         down_dev++;
@@ -476,7 +520,7 @@ static void test_link_down_is_transient(void **state)
     assert_int_equal(r, 1);
     assert_int_equal(id, BASE + 0x9u);
     assert_true(down_dev <= 1);
-    printf("link down: 10 sends -> -PB_PORT_ELINK (1 outage), then 20 delivered; link-down reports "
+    printf("link down: 10 frames refused -> -PB_PORT_ELINK (1 outage), then 20 delivered; link-down reports "
            "on receive: %d (host socket), %d (sending socket)\n", down, down_dev);
     close_pair(&sc, &host);
 }

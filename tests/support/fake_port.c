@@ -76,6 +76,7 @@ void pb_fake_port(pb_fake_port_t *f, pb_port_t *port, int with_clock)
     port->can_send = fake_send;
     port->can_recv = fake_recv;
     port->now_us = with_clock ? fake_now : NULL;
+    port->can_flush = NULL; /* can_send hands each frame over at once */
     port->tick_lock = NULL; /* one context (a test sets its own, tests/qemu/rt) */
     port->tick_unlock = NULL;
 }

@@ -38,6 +38,18 @@ typedef struct pb_port {
     /// Takes one received frame: 1 = *id, data[0..7], *len filled; 0 = none;
     /// negative PB_PORT_* code on error.
     int (*can_recv)(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len);
+    /// Optional (may be NULL): hands the frames can_send queued in the
+    /// port's own buffer to the controller in one go (the Linux port: one
+    /// sendmmsg() for a tick's frames, where a write() per frame costs a
+    /// system call each). The app calls it once after a tick's frames and
+    /// once after a poll's answers. A frame can_send took is queued, as in a
+    /// hardware TX queue: what the controller does not take now (-EBUSY, or
+    /// a part of the batch) stays queued for the next flush or can_send,
+    /// and can_send says -EBUSY while the buffer cannot drain. 0, or a
+    /// negative PB_PORT_* code with can_send's meaning: -EIO faults the app
+    /// (C3); -ELINK drops what was queued, as the kernel drops its own TX
+    /// queue when a link goes down. NULL where can_send sends at once.
+    int (*can_flush)(void *ctx);
     /// Optional (may be NULL): a free-running microsecond clock (wrapping at
     /// 2^32). Without it the heartbeat timeout is never checked.
     uint32_t (*now_us)(void *ctx);

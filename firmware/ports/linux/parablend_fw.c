@@ -75,6 +75,12 @@ static int budget_send(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     return g_send(((fw_budget_t *)ctx)->sc, id, data, len);
 }
 
+static int (*g_flush)(void *ctx);
+static int budget_flush(void *ctx)
+{
+    return g_flush(((fw_budget_t *)ctx)->sc);
+}
+
 static uint32_t budget_now(void *ctx)
 {
     return pb_sc_now_us(((fw_budget_t *)ctx)->sc);
@@ -172,9 +178,11 @@ int main(int argc, char **argv)
     budget.sc = &sc;
     budget.recv = port.can_recv;
     g_send = port.can_send;
+    g_flush = port.can_flush;
     port.ctx = &budget;
     port.can_recv = budget_recv;
     port.can_send = budget_send;
+    port.can_flush = budget_flush;
     port.now_us = budget_now;
     if (pb_app_init(&app, &port, base) != PB_OK) {
         fprintf(stderr, "parablend-fw: pb_app_init failed (base 0x%03X)\n", (unsigned)base);

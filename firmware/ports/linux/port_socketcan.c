@@ -1,5 +1,5 @@
 /// parablend Linux port over SocketCAN (see port_socketcan.h).
-#define _DEFAULT_SOURCE 1  /* SO_RXQ_OVFL, CMSG_*, struct ifreq on glibc */
+#define _GNU_SOURCE 1  /* sendmmsg, recvmmsg; SO_RXQ_OVFL, CMSG_*, struct ifreq on glibc */
 
 #include "port_socketcan.h"
 
@@ -70,33 +70,133 @@ void pb_sc_close(pb_sc_t *sc)
     }
 }
 
+/* One sendmmsg() of tx[0..tx_n-1]; what the kernel takes leaves the batch,
+ * the rest stays queued in order. Bounded: at most PB_SC_BATCH calls, each
+ * taking at least one frame or ending the loop. */
+static int sc_flush(void *ctx)
+{
+    pb_sc_t *sc = ctx;
+    if (sc == NULL || sc->fd < 0) return -PB_PORT_EIO;
+    while (sc->tx_n > 0u) {
+        struct can_frame f[PB_SC_BATCH];
+        struct iovec iov[PB_SC_BATCH];
+        struct mmsghdr msg[PB_SC_BATCH];
+        memset(f, 0, sizeof f);
+        memset(msg, 0, sizeof msg);
+        for (unsigned i = 0; i < sc->tx_n; i++) {
+            f[i].can_id = (canid_t)sc->tx[i].can_id;
+            f[i].can_dlc = sc->tx[i].len;
+            memcpy(f[i].data, sc->tx[i].data, 8);
+            iov[i].iov_base = &f[i];
+            iov[i].iov_len = sizeof f[i];
+            msg[i].msg_hdr.msg_iov = &iov[i];
+            msg[i].msg_hdr.msg_iovlen = 1;
+        }
+        const int n = sendmmsg(sc->fd, msg, sc->tx_n, 0);
+        if (n > 0) {
+            sc->link_down = 0u;
+            sc->tx_n = (uint8_t)(sc->tx_n - (unsigned)n);
+            memmove(sc->tx, sc->tx + n, sc->tx_n * sizeof sc->tx[0]);
+            continue;  /* a partial send: the next call says why, or takes more */
+        }
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+            count(&sc->tx_busy);
+            sc->tx_stuck = 1u;  /* kept: the kernel's TX queue is full */
+            return -PB_PORT_EBUSY;
+        }
+        /* ELINK or EIO: nothing queued goes out later (a late setpoint must
+         * never reach a servo, app.h C3); the kernel drops its own queue too. */
+        if (n < 0 && errno == ENETDOWN) {
+            for (unsigned i = 0; i < sc->tx_n; i++) count(&sc->tx_down);
+            if (!sc->link_down) count(&sc->link_downs);
+            sc->link_down = 1u;
+            sc->tx_n = 0u;
+            sc->tx_stuck = 0u;
+            return -PB_PORT_ELINK;
+        }
+        count(&sc->tx_errors);
+        sc->tx_n = 0u;
+        sc->tx_stuck = 0u;
+        return -PB_PORT_EIO;
+    }
+    sc->tx_stuck = 0u;
+    return 0;
+}
+
 static int sc_send(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
 {
     pb_sc_t *sc = ctx;
     if (sc == NULL || sc->fd < 0 || id > CAN_SFF_MASK || len > 8u || (len > 0u && data == NULL))
         return -PB_PORT_EIO;
-    struct can_frame f;
-    memset(&f, 0, sizeof f);
-    f.can_id = (canid_t)id;
-    f.can_dlc = len;
-    if (len > 0u) memcpy(f.data, data, len);
-    ssize_t n = write(sc->fd, &f, sizeof f);
-    if (n == (ssize_t)sizeof f) {
-        sc->link_down = 0u;
-        return 0;
+    if (sc->tx_stuck || sc->tx_n == PB_SC_BATCH) {
+        const int rc = sc_flush(sc);  /* room first; refused, this frame is not queued */
+        if (rc != 0) return rc;
     }
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
-        count(&sc->tx_busy);
-        return -PB_PORT_EBUSY;
+    pb_sc_frame_t *q = &sc->tx[sc->tx_n++];
+    memset(q, 0, sizeof *q);
+    q->can_id = id;
+    q->len = len;
+    if (len > 0u) memcpy(q->data, data, len);
+    if (sc->link_down) {
+        /* At once while the link is down, so each refused frame is refused
+         * here, where the app counts it (C3), until one goes out again. */
+        const int rc = sc_flush(sc);
+        if (rc == -PB_PORT_EBUSY) sc->tx_n--;  /* the last one: not queued */
+        return rc;
     }
-    if (n < 0 && errno == ENETDOWN) {
-        count(&sc->tx_down);
-        if (!sc->link_down) count(&sc->link_downs);
-        sc->link_down = 1u;
-        return -PB_PORT_ELINK;
+    return 0;
+}
+
+/* One recvmmsg() into sc->rx: the number of messages, 0 for none, or a
+ * negative PB_PORT_* code. */
+static int sc_fill_rx(pb_sc_t *sc)
+{
+    struct can_frame f[PB_SC_BATCH];
+    union {
+        struct cmsghdr align;
+        char buf[PB_SC_BATCH * CMSG_SPACE(sizeof(uint32_t))]; /* one each, aligned */
+    } ctl;
+    struct iovec iov[PB_SC_BATCH];
+    struct mmsghdr msg[PB_SC_BATCH];
+    memset(msg, 0, sizeof msg);
+    for (unsigned i = 0; i < PB_SC_BATCH; i++) {
+        iov[i].iov_base = &f[i];
+        iov[i].iov_len = sizeof f[i];
+        msg[i].msg_hdr.msg_iov = &iov[i];
+        msg[i].msg_hdr.msg_iovlen = 1;
+        msg[i].msg_hdr.msg_control = ctl.buf + i * CMSG_SPACE(sizeof(uint32_t));
+        msg[i].msg_hdr.msg_controllen = CMSG_SPACE(sizeof(uint32_t));
     }
-    count(&sc->tx_errors);
-    return -PB_PORT_EIO;
+    int n;
+    do {
+        n = recvmmsg(sc->fd, msg, PB_SC_BATCH, MSG_DONTWAIT, NULL);
+    } while (n < 0 && errno == EINTR);
+    if (n < 0) {
+        if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
+        if (errno == ENETDOWN) {  /* the interface went down (reported once) */
+            count(&sc->rx_down);
+            return -PB_PORT_ELINK;
+        }
+        count(&sc->rx_errors);
+        return -PB_PORT_EIO;
+    }
+    uint32_t drops = sc->drops;
+    for (int i = 0; i < n; i++) {
+        pb_sc_frame_t *r = &sc->rx[i];
+        struct msghdr *h = &msg[i].msg_hdr;
+        for (struct cmsghdr *c = CMSG_FIRSTHDR(h); c != NULL; c = CMSG_NXTHDR(h, c)) {
+            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL)
+                memcpy(&drops, CMSG_DATA(c), sizeof drops);
+        }
+        r->drops = drops;
+        r->can_id = f[i].can_id;
+        r->len = msg[i].msg_len == sizeof f[i] ? f[i].can_dlc : 0xFFu;
+        memcpy(r->data, f[i].data, 8);
+    }
+    sc->rx_n = (uint8_t)n;
+    sc->rx_next = 0u;
+    return n;
 }
 
 static int sc_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
@@ -110,54 +210,30 @@ static int sc_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
         memcpy(data, sc->pend_data, 8);
         return 1;
     }
+    /* Bounded: one refill per PB_SC_BATCH messages skipped; the socket's
+     * queue is finite and the caller bounds the frames it reads. */
     for (;;) {
-        struct can_frame f;
-        union {
-            struct cmsghdr align;
-            char buf[CMSG_SPACE(sizeof(uint32_t))];
-        } ctl;
-        struct iovec iov;
-        struct msghdr msg;
-        iov.iov_base = &f;
-        iov.iov_len = sizeof f;
-        memset(&msg, 0, sizeof msg);
-        msg.msg_iov = &iov;
-        msg.msg_iovlen = 1;
-        msg.msg_control = ctl.buf;
-        msg.msg_controllen = sizeof ctl.buf;
-
-        ssize_t n = recvmsg(sc->fd, &msg, 0);
-        if (n < 0) {
-            if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
-            if (errno == EINTR) continue;
-            if (errno == ENETDOWN) {  /* the interface went down (reported once) */
-                count(&sc->rx_down);
-                return -PB_PORT_ELINK;
-            }
-            count(&sc->rx_errors);
-            return -PB_PORT_EIO;
+        if (sc->rx_next == sc->rx_n) {
+            const int n = sc_fill_rx(sc);
+            if (n <= 0) return n;
         }
-        if (n != (ssize_t)sizeof f) continue;  /* not a classic CAN frame */
-        if ((f.can_id & CAN_ERR_FLAG) != 0u) {
-            if ((f.can_id & CAN_ERR_BUSOFF) == 0u) continue;
+        const pb_sc_frame_t *f = &sc->rx[sc->rx_next++];
+        if (f->len == 0xFFu) continue;  /* not a classic CAN frame */
+        if ((f->can_id & CAN_ERR_FLAG) != 0u) {
+            if ((f->can_id & CAN_ERR_BUSOFF) == 0u) continue;
             count(&sc->bus_off);
             return -PB_PORT_EIO;
         }
-        if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0u || f.can_dlc > 8u)
+        if ((f->can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0u || f->len > 8u)
             continue;  /* the filter should have kept these out */
 
-        uint32_t drops = sc->drops;
-        for (struct cmsghdr *c = CMSG_FIRSTHDR(&msg); c != NULL; c = CMSG_NXTHDR(&msg, c)) {
-            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL)
-                memcpy(&drops, CMSG_DATA(c), sizeof drops);
-        }
-        *id = f.can_id & CAN_SFF_MASK;
-        *len = f.can_dlc;
+        *id = f->can_id & CAN_SFF_MASK;
+        *len = f->len;
         memset(data, 0, 8);
-        memcpy(data, f.data, f.can_dlc);
-        if (drops != sc->drops) {
+        memcpy(data, f->data, f->len);
+        if (f->drops != sc->drops) {
             /* Report the loss first, hand the frame out on the next call. */
-            sc->drops = drops;
+            sc->drops = f->drops;
             sc->have_pending = 1u;
             sc->pend_id = *id;
             sc->pend_len = *len;
@@ -181,6 +257,7 @@ void pb_sc_port(pb_sc_t *sc, pb_port_t *port)
 {
     port->ctx = sc;
     port->can_send = sc_send;
+    port->can_flush = sc_flush;
     port->can_recv = sc_recv;
     port->now_us = pb_sc_now_us;
     port->tick_lock = NULL; /* tick and planning share one thread (parablend_fw.c) */

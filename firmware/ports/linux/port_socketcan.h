@@ -10,7 +10,18 @@
 /// dropped for a full socket receive queue (SO_RXQ_OVFL) are reported once
 /// as -PB_PORT_EOVERFLOW before the next frame. No heap, no globals.
 ///
-/// Bus faults (port.h): write() refused with ENOBUFS/EAGAIN (TX queue full)
+/// System calls (inside User-Mode Linux each costs ~55 us, docs/vcan.md):
+/// can_send only queues the frame in a fixed buffer of PB_SC_BATCH; can_flush
+/// (port.h, called by the app once per tick and per poll) sends the batch
+/// with one sendmmsg(), and can_send flushes first when the buffer is full.
+/// can_recv reads up to PB_SC_BATCH frames per recvmmsg(MSG_DONTWAIT).
+/// What a partial send or ENOBUFS leaves stays queued, and until it drains
+/// can_send tries to flush it first and says -PB_PORT_EBUSY if it cannot,
+/// so a full TX queue refuses frames at can_send as before. Once a send
+/// found the link down, every can_send goes out at once (ELINK each) until
+/// one works again.
+///
+/// Bus faults (port.h): sendmmsg() refused with ENOBUFS/EAGAIN (TX queue full)
 /// is -PB_PORT_EBUSY; ENETDOWN (the interface is down: `ip link set down`,
 /// or no carrier) is -PB_PORT_ELINK on send, and on receive, where the
 /// kernel reports the down event once on each bound socket. Both are
@@ -25,6 +36,21 @@
 
 #include "parablend/port.h"
 
+/// Frames batched per system call: a tick sends 4 SETPOINTs and at most 4
+/// other frames, so one sendmmsg() takes them all; a poll's answers (up to
+/// one REJECT per frame read) go out 16 at a time. 16 received frames per
+/// recvmmsg() are more than a 1 Mbit/s bus brings in a 1 kHz period (~8).
+#define PB_SC_BATCH 16
+
+/// One frame as the kernel gave or will take it (this header stays free of
+/// <linux/can.h>): can_id with its EFF/RTR/ERR flags.
+typedef struct pb_sc_frame {
+    uint32_t can_id;
+    uint32_t drops;          ///< RX: SO_RXQ_OVFL count that came with it
+    uint8_t len;             ///< can_dlc; RX: 0xFF for a message that was not a classic frame
+    uint8_t data[8];
+} pb_sc_frame_t;
+
 typedef struct pb_sc {
     int fd;                  ///< the CAN_RAW socket, -1 when closed
     uint32_t drops;          ///< kernel drop counter last seen (SO_RXQ_OVFL)
@@ -32,9 +58,16 @@ typedef struct pb_sc {
     uint32_t pend_id;
     uint8_t pend_len;
     uint8_t pend_data[8];
+    /* Batches (no heap): frames can_send queued for can_flush's sendmmsg(),
+     * and the frames of the last recvmmsg() not yet handed out. */
+    pb_sc_frame_t tx[PB_SC_BATCH];
+    uint8_t tx_n;            ///< frames queued in tx[0..tx_n-1]
+    uint8_t tx_stuck;        ///< the last flush left frames (queue full): can_send flushes first
+    pb_sc_frame_t rx[PB_SC_BATCH];
+    uint8_t rx_n, rx_next;   ///< rx[rx_next..rx_n-1] still to hand out
     /* Bus-fault counters since pb_sc_open (saturating at 2^32 - 1). */
-    uint32_t tx_busy;        ///< sends refused, TX queue full (ENOBUFS, EAGAIN): -PB_PORT_EBUSY
-    uint32_t tx_down;        ///< sends refused, link down (ENETDOWN): -PB_PORT_ELINK
+    uint32_t tx_busy;        ///< sends or flushes refused, TX queue full (ENOBUFS, EAGAIN): -PB_PORT_EBUSY
+    uint32_t tx_down;        ///< frames refused or dropped, link down (ENETDOWN): -PB_PORT_ELINK
     uint32_t rx_down;        ///< link-down reports on receive (ENETDOWN): -PB_PORT_ELINK
     uint32_t link_downs;     ///< outages: sends refused for a down link after one went out
     uint32_t bus_off;        ///< bus-off error frames received: -PB_PORT_EIO
@@ -51,7 +84,7 @@ int pb_sc_open(pb_sc_t *sc, const char *ifname, uint32_t base);
 /// Closes the socket (safe to call twice).
 void pb_sc_close(pb_sc_t *sc);
 
-/// Fills *port with can_send/can_recv/now_us working on sc.
+/// Fills *port with can_send/can_flush/can_recv/now_us working on sc.
 void pb_sc_port(pb_sc_t *sc, pb_port_t *port);
 
 /// CLOCK_MONOTONIC in microseconds, wrapping at 2^32 (port.h now_us).

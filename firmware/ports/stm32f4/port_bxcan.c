@@ -235,6 +235,7 @@ void pb_stm_can_port(pb_stm_can_t *c, pb_port_t *port)
     port->can_send = stm_send;
     port->can_recv = stm_recv;
     port->now_us = pb_stm_now_us;
+    port->can_flush = NULL; /* can_send hands each frame over at once */
     port->tick_lock = NULL; /* main.c sets them: it owns the priorities */
     port->tick_unlock = NULL;
 }
