@@ -7,12 +7,19 @@
 /// planning context (app.h C17) share this thread, tick first: each wake-up
 /// gives pb_app_timing its missed deadlines and latency, then, per
 /// expiration (a late wake-up catches up), pb_app_tick (the setpoints go
-/// out) and pb_app_plan (the next segment, in the time after the tick's
-/// frames); then pb_app_poll (frames, pushes, plans). So no frame and no
-/// plan ever runs between a wake-up and its setpoints.
-/// Lockstep loop (--lockstep): blocks in poll() on the CAN socket and the
-/// timerfd; a readable socket alone means pb_app_poll (SYNC frames tick the
-/// motion there, app.h C1), a timer expiration the same ticks as above
+/// out, one sendmmsg() for the tick's frames: port.h can_flush) and
+/// pb_app_plan (the next segment, in the time after the tick's frames);
+/// then pb_app_poll (frames, pushes, plans). So no frame and no plan ever
+/// runs between a wake-up and its setpoints. One poll() waits on the timer
+/// and the CAN socket: a tick that finds no frame in the socket reads none
+/// (no recvmmsg() to learn it), and a frame that comes between two ticks
+/// wakes the loop for pb_app_poll alone, in the planning context. A tick
+/// then costs the system calls of the bare timerfd loop
+/// (tests/integration/tick_loop.c: poll, read, clock_gettime) and one
+/// sendmmsg() (inside User-Mode Linux ~55 us each, docs/vcan.md).
+/// Lockstep loop (--lockstep): the same poll(), with a 100 ms timeout; a
+/// readable socket alone means pb_app_poll (SYNC frames tick the motion
+/// there, app.h C1), a timer expiration the same ticks as above
 /// (housekeeping: STATUS/PROGRESS periods, retries; its timing counts only
 /// for a TIMER stream), then the poll.
 /// Either loop serves both StartModes; they differ in which wakes it.
@@ -47,6 +54,8 @@ typedef struct {
     pb_sc_t *sc;
     int (*recv)(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len);
     uint64_t until_ns;   /* CLOCK_MONOTONIC; 0: no budget (lockstep) */
+    int rx_ready;        /* the wake-up's poll() found the socket readable */
+    uint64_t wake_ns;    /* CLOCK_MONOTONIC of this wake-up, for now_us */
     unsigned min_left;   /* frames still read whatever the time */
 } fw_budget_t;
 
@@ -60,6 +69,13 @@ static uint64_t mono_now_ns(void)
 static int budget_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
 {
     fw_budget_t *b = (fw_budget_t *)ctx;
+    /* Nothing in the socket when this wake-up's poll() looked, and nothing
+     * left of the last batch: no recvmmsg() to learn it (inside User-Mode
+     * Linux a system call costs ~55 us, docs/vcan.md). A frame that came
+     * since is read at the next wake-up, which it causes itself. */
+    if (!b->rx_ready && !pb_sc_rx_buffered(b->sc)) {
+        return 0;
+    }
     if (b->min_left > 0u) {
         b->min_left--;
     } else if (b->until_ns != 0u && mono_now_ns() >= b->until_ns) {
@@ -81,9 +97,13 @@ static int budget_flush(void *ctx)
     return g_flush(((fw_budget_t *)ctx)->sc);
 }
 
+/* The app reads the clock only in pb_app_poll (the heartbeat, C9), after
+ * the wake-up's ticks: the time the timer was read then, older by that
+ * work (well under a period), spares a clock_gettime() per tick, which
+ * inside User-Mode Linux is a system call. */
 static uint32_t budget_now(void *ctx)
 {
-    return pb_sc_now_us(((fw_budget_t *)ctx)->sc);
+    return (uint32_t)(((fw_budget_t *)ctx)->wake_ns / 1000u);
 }
 
 static void on_signal(int sig)
@@ -206,11 +226,10 @@ int main(int argc, char **argv)
     while (!g_stop) {
         int64_t n;
         int rx = 1;
-        if (lockstep) {
-            n = pb_tick_wait_fd(&tk, sc.fd, 100, &rx);
-        } else {
-            n = pb_tick_wait(&tk);
-        }
+        /* Both loops wait on the timer and the socket in one poll(), so a
+         * tick that brings no frame reads none; in timer mode a frame that
+         * comes between two ticks is handled there, in the planning context. */
+        n = pb_tick_wait_fd(&tk, sc.fd, lockstep ? 100 : -1, &rx);
         if (n == -EINTR) continue;
         if (n < 0) {
             fprintf(stderr, "parablend-fw: wait: %s\n", strerror((int)-n));
@@ -231,6 +250,8 @@ int main(int argc, char **argv)
              * next deadline at the latest. */
             budget.until_ns = lockstep ? 0u : tk.next_ns - tk.period_ns / 5u;
             budget.min_left = FW_POLL_MIN_FRAMES;
+            budget.rx_ready = rx;
+            budget.wake_ns = n > 0 ? tk.last_wake_ns : mono_now_ns();
             pb_app_poll(&app);
         }
 

@@ -244,6 +244,11 @@ static int sc_recv(void *ctx, uint32_t *id, uint8_t data[8], uint8_t *len)
     }
 }
 
+int pb_sc_rx_buffered(const pb_sc_t *sc)
+{
+    return sc != NULL && (sc->have_pending || sc->rx_next != sc->rx_n);
+}
+
 uint32_t pb_sc_now_us(void *ctx)
 {
     (void)ctx;

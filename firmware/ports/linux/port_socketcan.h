@@ -87,6 +87,11 @@ void pb_sc_close(pb_sc_t *sc);
 /// Fills *port with can_send/can_flush/can_recv/now_us working on sc.
 void pb_sc_port(pb_sc_t *sc, pb_port_t *port);
 
+/// 1 when can_recv still holds frames of its last recvmmsg() (or a frame
+/// behind an overflow report), which it hands out with no system call;
+/// else 0 (and for NULL).
+int pb_sc_rx_buffered(const pb_sc_t *sc);
+
 /// CLOCK_MONOTONIC in microseconds, wrapping at 2^32 (port.h now_us).
 uint32_t pb_sc_now_us(void *ctx);
 

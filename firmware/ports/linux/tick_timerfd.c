@@ -76,6 +76,7 @@ static int64_t take(pb_tick_t *t)
     uint64_t due = t->next_ns + (n - 1u) * t->period_ns;
     uint64_t lat = now > due ? now - due : 0u;
     t->last_lat_ns = lat;  /* per wake-up, for the app's TIMING frame */
+    t->last_wake_ns = now;
     if (lat > t->worst_lat_ns) t->worst_lat_ns = lat;
     t->sum_lat_ns += lat;
     t->next_ns = due + t->period_ns;

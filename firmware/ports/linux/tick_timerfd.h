@@ -30,6 +30,7 @@ typedef struct pb_tick {
     uint64_t worst_lat_ns;  ///< worst wake-up latency after the expected deadline
     uint64_t sum_lat_ns;    ///< for the mean latency
     uint64_t last_lat_ns;   ///< latency of the last wait that returned expirations
+    uint64_t last_wake_ns;  ///< CLOCK_MONOTONIC when that wait read them (a clock for the rest of the wake-up)
     /// CLOCK_MONOTONIC ms of the first missed deadline of each late wake-up
     /// (the first PB_TICK_MISS_LOG): two loops in one run compare them.
     uint32_t miss_ms[PB_TICK_MISS_LOG];
