@@ -7,13 +7,23 @@ trajectory. Reported, not asserted (issue 13): how many of the firmware's
 missed deadlines the bare loop does not also miss. Both log the
 CLOCK_MONOTONIC time of every missed deadline; a miss of the firmware's
 inside the bare loop's window is its own when the bare loop has none within
-MISS_WINDOW_MS (not the same stall of the machine). Inside User-Mode Linux
-each system call costs ~55 us, and a tick's frames are five or more of
-them, so a wake-up that comes late by most of a period makes the firmware
-miss the next deadline where the bare loop, with no work, does not: on the
-loaded 2-core machine 182 of 1,283 misses were the firmware's own
-(2026-12-18), so the issue's "no such miss" cannot be asserted here (see
-the final report of issue 13)."""
+MISS_WINDOW_MS (not the same stall of the machine); the control is the same
+count the other way round, the bare loop's misses with no firmware miss
+within MISS_WINDOW_MS, what two out-of-phase loops give by noise alone.
+Inside User-Mode Linux each system call costs ~55 us. Since issue 13's
+Linux item a tick costs the firmware the bare loop's system calls (poll,
+read of the timerfd, clock_gettime) and one sendmmsg() for all its frames
+(port.h can_flush; strace -c inside UML, docs/vcan.md), no recvmmsg()
+unless poll() saw a frame; before, a write() per frame and a recvmsg() per
+poll. Its own misses went from 182 of 1,283 (bare loop 1,140) to 40-223
+of 415-1,659 in five runs on the loaded 2-core machine (2026-12-18), and
+the control counted 50-91 in the same runs: of the size of the noise,
+but not zero and in one run of five twice the control, so "no such miss"
+is still not asserted (the remaining ~55 us sendmmsg() per tick, needed
+to send the setpoints at all, and the tick's computation widen the
+firmware's exposure to the stalls of the one UML CPU that it shares with
+the host tool)."""
+import bisect
 import re
 import subprocess
 
@@ -30,6 +40,12 @@ def miss_times(text, label):
     times = [int(x) for x in m.group(2).split()]
     assert len(times) == int(m.group(1))
     return times
+
+
+def near(t, times):
+    """A miss within MISS_WINDOW_MS of one of times (sorted)."""
+    i = bisect.bisect_left(times, t - MISS_WINDOW_MS)
+    return i < len(times) and times[i] <= t + MISS_WINDOW_MS
 
 
 def test_timer_mode_1khz_for_15_s(fw, channel, tmp_path):
@@ -60,10 +76,19 @@ def test_timer_mode_1khz_for_15_s(fw, channel, tmp_path):
     assert w, bare_out
     lo, hi = int(w.group(1)), int(w.group(2))
     bare_m = miss_times(bare_out, "tick-loop: late wake-ups at CLOCK_MONOTONIC ms")
-    fw_m = [t for t in miss_times(fw_err, "parablend-fw: late wake-ups at CLOCK_MONOTONIC ms")
-            if lo <= t <= hi]
-    own = [t for t in fw_m if not any(abs(t - b) <= MISS_WINDOW_MS for b in bare_m)]
+    fw_all = miss_times(fw_err, "parablend-fw: late wake-ups at CLOCK_MONOTONIC ms")
+    late = re.search(r"stopped: .* missed in (\d+) late wake-ups", fw_err)
+    assert late and int(late.group(1)) == len(fw_all), "the firmware's miss log is cut short: " + report
+    fw_m = [t for t in fw_all if lo <= t <= hi]
+    own = [t for t in fw_m if not near(t, bare_m)]
+    # The control: the bare loop's misses with no firmware miss within the
+    # window. Two loops on one machine are not preempted at the same
+    # instants (their timers are out of phase, each is one more process for
+    # the scheduler), so this is the count that noise alone gives.
+    fw_s = sorted(fw_m)
+    bare_own = [b for b in bare_m if lo <= b <= hi and not near(b, fw_s)]
     (OUT / "realtime.txt").write_text(
         report + f"misses in the bare loop's window: firmware {len(fw_m)}, bare loop "
         f"{len(bare_m)}, the firmware's own {len(own)} (none within {MISS_WINDOW_MS} ms "
-        f"in the bare loop)\n")
+        f"in the bare loop); control: the bare loop's own {len(bare_own)} (none within "
+        f"{MISS_WINDOW_MS} ms in the firmware)\n")
