@@ -16,13 +16,14 @@ read of the timerfd, clock_gettime) and one sendmmsg() for all its frames
 (port.h can_flush; strace -c inside UML, docs/vcan.md), no recvmmsg()
 unless poll() saw a frame; before, a write() per frame and a recvmsg() per
 poll. Its own misses went from 182 of 1,283 (bare loop 1,140) to 40-223
-of 415-1,659 in five runs on the loaded 2-core machine (2026-12-18), and
-the control counted 50-91 in the same runs: of the size of the noise,
-but not zero and in one run of five twice the control, so "no such miss"
-is still not asserted (the remaining ~55 us sendmmsg() per tick, needed
-to send the setpoints at all, and the tick's computation widen the
-firmware's exposure to the stalls of the one UML CPU that it shares with
-the host tool)."""
+of 415-1,659 (bare loop 419-1,623) in six runs on the loaded 2-core
+machine (2026-12-18); the control, counted in three of them, was 50, 91
+and 171 where the firmware's own were 40, 223 and 84: the size of the
+noise, below it in two runs, but not zero and in one run 2.5 times the
+control, so "no such miss" is still not asserted. What the firmware does
+beyond the bare loop in a tick, the one sendmmsg() (the setpoints must go
+out) and the tick's own computation, widens its exposure to the stalls
+of the one UML CPU it shares with the host tool and the bare loop."""
 import bisect
 import re
 import subprocess
