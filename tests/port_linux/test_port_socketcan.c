@@ -525,6 +525,49 @@ static void test_link_down_is_transient(void **state)
     close_pair(&sc, &host);
 }
 
+/* A flush hook around the port's, counting its calls and failing on demand. */
+static int (*g_port_flush)(void *ctx);
+static int g_flushes, g_flush_rc;
+static int counting_flush(void *ctx)
+{
+    g_flushes++;
+    return g_flush_rc != 0 ? g_flush_rc : g_port_flush(ctx);
+}
+
+/* The app flushes once per tick (port.h can_flush): the tick's frames reach
+ * the bus only through it; a flush that fails with EIO faults the device
+ * (CAN_ERROR, app.h C3) as a can_send would, and the FAULTED STATUS is
+ * flushed too. */
+static void test_app_flushes_each_tick(void **state)
+{
+    (void)state;
+    pb_sc_t sc, host;
+    pb_port_t port, ph;
+    open_pair(&sc, &port, &host, &ph);
+    g_port_flush = port.can_flush;
+    port.can_flush = counting_flush;
+    g_flushes = g_flush_rc = 0;
+    static pb_app_t app;
+    assert_int_equal(pb_app_init(&app, &port, BASE), PB_OK);
+    assert_int_equal(pb_app_tick(&app), PB_OK); /* boot STATUS and PROGRESS */
+    assert_int_equal(g_flushes, 1);
+    assert_int_equal(sc.tx_n, 0);
+    uint32_t id = 0;
+    uint8_t buf[8], len = 0;
+    assert_int_equal(recv_wait(&host, &ph, &id, buf, &len, RX_WAIT_MS), 1);
+    assert_int_equal(id, BASE + 0x7u); /* STATUS */
+    assert_int_equal(pb_app_poll(&app), 0); /* nothing read, nothing queued: */
+    assert_int_equal(g_flushes, 2);         /* a flush with no system call */
+
+    g_flush_rc = -PB_PORT_EIO;
+    app.status_due = 1u; /* a frame for this tick */
+    assert_int_equal(pb_app_tick(&app), PB_OK);
+    assert_int_equal(pb_app_state(&app), PARABLEND_CAN_STATUS_STATE_FAULTED_CHOICE);
+    assert_int_equal(pb_app_fault_code(&app), PARABLEND_CAN_STATUS_FAULT_CODE_CAN_ERROR_CHOICE);
+    assert_int_equal(g_flushes, 4); /* the tick's, then the FAULTED STATUS's */
+    close_pair(&sc, &host);
+}
+
 /* The app over the port while the link is down and up: nothing faults, the
  * STATUS that could not go out stays due and goes out once the link is back
  * (app.h C3). */
@@ -611,6 +654,7 @@ int main(void)
         cmocka_unit_test(test_bus_off_is_eio),
         cmocka_unit_test(test_link_down_is_transient),
         cmocka_unit_test(test_link_down_app_recovers),
+        cmocka_unit_test(test_app_flushes_each_tick),
     };
     printf("test_port_socketcan on %s\n", channel());
     return cmocka_run_group_tests(tests, NULL, NULL);
