@@ -109,7 +109,7 @@ def main():
         if (t, avail) in memo:
             return memo[(t, avail)]
         best, chain = 0, []
-        for c in edges.get(t, ()):
+        for c in sorted(edges.get(t, ())):
             for r in resolve(c, avail | own):
                 d, ch = deepest(r, path + (t,), own)
                 if d > best:
@@ -133,7 +133,7 @@ def main():
                 continue
             seen.add(t)
             own = frozenset(taken_by.get(short(t), ()))
-            for c in edges.get(t, ()):
+            for c in sorted(edges.get(t, ())):
                 for r in resolve(c, avail | own):
                     todo.append((r, own))
         return {short(t) for t in seen}
