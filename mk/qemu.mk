@@ -38,7 +38,7 @@ $(QEMU_VECTORS): tests/qemu/gen_vectors.py $(QEMU_CASES) $(wildcard tests/vector
 # vectors) with the target's flags and WARN, its startup.S, linked with the
 # target's core objects (firmware/core only).
 define QEMU_IMAGE
-$(call compile_rule,$(QEMU_DIR)/$(1),tests/qemu,$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu -Itests/support,check-cross-$(1))
+$(call compile_rule,$(QEMU_DIR)/$(1),tests/qemu,$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu -Itests/support -Ifirmware/ports/cortexm,check-cross-$(1))
 
 $(call compile_rule,$(QEMU_DIR)/$(1),$(QEMU_DIR),$$($(1)_PREFIX)gcc,$$($(1)_FLAGS),-Itests/qemu,check-cross-$(1))
 

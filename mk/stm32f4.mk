@@ -30,7 +30,7 @@ STM32F4_SIZE_SPEC = stm32f4:$(ARM_PREFIX)size:$(STM32F4_ELF):512:128
 # STM32F4_CAN_BASE rebuilds main.o.
 STM32F4_BASE_STAMP := $(STM32F4_DIR)/can-base
 
-$(eval $(call compile_rule,$(STM32F4_DIR)/fw,firmware/ports/stm32f4,$$(ARM_PREFIX)gcc,$$(STM32F4_FLAGS),,check-cross-cortex-m4f))
+$(eval $(call compile_rule,$(STM32F4_DIR)/fw,firmware/ports/stm32f4,$$(ARM_PREFIX)gcc,$$(STM32F4_FLAGS),-Ifirmware/ports/cortexm,check-cross-cortex-m4f))
 
 $(STM32F4_DIR)/fw/main.o: $(STM32F4_BASE_STAMP)
 $(STM32F4_BASE_STAMP): stm32f4-base-check
@@ -62,7 +62,7 @@ $(eval $(call host_program,$(STM32F4_TEST),$(STM32F4_TEST_DIR)/test_stm32f4_calc
 STM32F4_STACK_SRCS := $(FW_LIB_SRCS) $(STM32F4_SRCS)
 STM32F4_STACK_OBJS := $(patsubst firmware/%.c,$(STM32F4_DIR)/stack/%.o,$(STM32F4_STACK_SRCS))
 
-$(eval $(call compile_rule,$(STM32F4_DIR)/stack,firmware,$$(ARM_PREFIX)gcc,$$(STM32F4_FLAGS) -fstack-usage -fcallgraph-info=su,-Ifirmware/ports/stm32f4,check-cross-cortex-m4f))
+$(eval $(call compile_rule,$(STM32F4_DIR)/stack,firmware,$$(ARM_PREFIX)gcc,$$(STM32F4_FLAGS) -fstack-usage -fcallgraph-info=su,-Ifirmware/ports/stm32f4 -Ifirmware/ports/cortexm,check-cross-cortex-m4f))
 
 # Issue 13: the tick context never plans and never polls. Checked on
 # the image's call graph (every path from TIM2_IRQHandler, through the

@@ -37,6 +37,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "cortexm_basepri.h"
 #include "fake_port.h"
 #include "host_frames.h"
 #include "parablend/app.h"
@@ -116,13 +117,13 @@ static void on_send(void *user, uint32_t id, const uint8_t *d, uint8_t len)
 static void tick_lock(void *ctx)
 {
     (void)ctx;
-    __asm__ volatile("msr basepri, %0" ::"r"(PBQ_PRIO_TICK) : "memory");
+    pb_cm_basepri_set(PBQ_PRIO_TICK);
 }
 
 static void tick_unlock(void *ctx)
 {
     (void)ctx;
-    __asm__ volatile("msr basepri, %0" ::"r"(0u) : "memory");
+    pb_cm_basepri_set(0u);
 }
 
 /* The wake-up helper's interrupt: nothing but its flag (a few instructions). */

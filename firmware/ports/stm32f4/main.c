@@ -23,6 +23,7 @@
 /// (handoff.h). The main loop sleeps (WFI) and drives
 /// the LED LD2 (PA5): on while RUNNING/STOPPING, a 1 Hz blink otherwise,
 /// 5 Hz when FAULTED, steady fast 10 Hz if CAN1 did not start. No heap.
+#include "cortexm_basepri.h"
 #include "parablend/app.h"
 #include "port_stm32f4.h"
 #include "stm32f4_regs.h"
@@ -85,13 +86,13 @@ void TIM2_IRQHandler(void)
 static void stm_tick_lock(void *ctx)
 {
     (void)ctx;
-    __asm__ volatile("msr basepri, %0" ::"r"(PB_PRIO_TICK) : "memory");
+    pb_cm_basepri_set(PB_PRIO_TICK);
 }
 
 static void stm_tick_unlock(void *ctx)
 {
     (void)ctx;
-    __asm__ volatile("msr basepri, %0" ::"r"(0u) : "memory");
+    pb_cm_basepri_set(0u);
 }
 
 static void led_init(void)
