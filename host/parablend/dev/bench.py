@@ -1,6 +1,6 @@
 """Achieved time versus the lower bound, for ``make bench``.
 
-``python -m parablend bench --plan build/host/parablend-plan [--cases 300] [--seed 1] [--check]``
+``python -m parablend bench --plan build/host/parablend-plan [--cases 300] [--seed 1 --seed 2] [--check]``
 
 Why: the paper reports 7.45 s for its benchmark; our planner's time only means
 something beside what is achievable. This prints
@@ -11,8 +11,11 @@ something beside what is achievable. This prints
   limit (7.25 s, the plain trapezoid) and the paper's 7.45 s;
 - over a seeded random set (2-20 waypoints, 4 joints, steps 0-60 deg with holds
   and reversals, random per-joint vmax/amax, r 0.5-0.9, 500-2000 Hz) the
-  time / bound ratio per band of r. A ratio below 1 means the bound or the
-  planner is wrong: exit status 1.
+  time / bound ratio per band of r, then time over the coupled bound
+  (parablend.verify.coupled, tighter where a joint that moves little in a long
+  segment cannot pass its waypoints fast): mean, worst and the worst case's
+  index. Seeds 1 and 2 by default (issue 10: the second one not tuned on). A
+  ratio below 1 means a bound or the planner is wrong: exit status 1.
 
 --check also runs parablend.verify.checks on every random trajectory (slower).
 """
@@ -31,6 +34,7 @@ from parablend.io.trajectory_csv import read_trajectory
 from parablend.io.waypoint_csv import read_waypoints
 from parablend.verify import checks, dips
 from parablend.verify.bound import lower_bound
+from parablend.verify import coupled
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PAPER_CSV = os.path.normpath(os.path.join(HERE, "..", "..", "..", "tests", "vectors", "paper_formula2.csv"))
@@ -112,6 +116,7 @@ def random_report(plan, n_cases, seed, run_checks):
             write_waypoints(path, case["wp"])
             out = run_plan(plan, path, case["vmax"], case["amax"], case["ratio"], case["rate"])
             bound, _ = lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
+            tight, _ = coupled.lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
             achieved = last_time(out)
             traj = read_trajectory(out)
             found, counts = dips.find_dips(traj.v, checks.waypoint_ticks(traj.q, case["wp"], 1e-6), case["vmax"])
@@ -123,7 +128,8 @@ def random_report(plan, n_cases, seed, run_checks):
                 if viol:
                     print(f"  case {idx}: {len(viol)} violations, first: {checks.format_violation(viol[0])}")
             ratio = achieved / bound if bound > 0 else 1.0
-            rows.append((idx, case["ratio"], len(case["wp"]), achieved, bound, ratio))
+            rows.append((idx, case["ratio"], len(case["wp"]), achieved, bound, ratio,
+                         tight, achieved / tight if tight > 0 else 1.0))
     arr = np.array(rows)
     print(f"\nrandom set: {n_cases} cases, seed {seed} (time / lower bound)")
     print(f"  {'r band':<9} {'cases':>5} {'mean':>7} {'median':>7} {'best':>7} {'worst':>7}")
@@ -139,12 +145,16 @@ def random_report(plan, n_cases, seed, run_checks):
     worst = arr[np.argmax(arr[:, 5])]
     print(f"  worst: case {int(worst[0])}, {int(worst[2])} waypoints, r = {worst[1]:.3f}, "
           f"{worst[3]:.4f} s vs bound {worst[4]:.4f} s")
+    worst_c = arr[np.argmax(arr[:, 7])]
+    print(f"  coupled bound (parablend.verify.coupled): time / coupled bound mean {arr[:, 7].mean():.4f}, "
+          f"worst {worst_c[7]:.4f} (case {int(worst_c[0])}, {worst_c[3]:.4f} s vs {worst_c[6]:.4f} s); "
+          f"coupled / bound mean {np.mean(arr[:, 6] / np.maximum(arr[:, 4], 1e-300)):.4f}")
     print(f"  dips: {n_dips} joint-segments dip ({n_stops} come to a stop) of {n_moving} that move")
-    below = int(np.sum(arr[:, 5] < 1.0 - 1e-9))
+    below = int(np.sum(arr[:, 5] < 1.0 - 1e-9)) + int(np.sum(arr[:, 7] < 1.0 - 1e-9))
     if run_checks:
         print(f"  checks: {n_viol} violations over {n_cases} trajectories")
     if below:
-        print(f"  ERROR: {below} cases faster than the lower bound")
+        print(f"  ERROR: {below} cases faster than a lower bound")
     return below == 0 and n_viol == 0
 
 
@@ -202,7 +212,8 @@ def main(argv):
     ap = argparse.ArgumentParser(prog="python -m parablend bench", description=__doc__.split("\n")[0])
     ap.add_argument("--plan", default="build/host/parablend-plan", help="the C CLI")
     ap.add_argument("--cases", type=int, default=300, help="random cases")
-    ap.add_argument("--seed", type=int, default=1, help="seed of the random set")
+    ap.add_argument("--seed", type=int, action="append",
+                    help="seed of a random set, repeatable (default: 1 and 2, the second one untuned)")
     ap.add_argument("--check", action="store_true", help="also run the invariant checks on each case")
     args = ap.parse_args(argv)
     if not os.access(args.plan, os.X_OK):
@@ -211,7 +222,7 @@ def main(argv):
     start = time.monotonic()
     try:
         paper_report(args.plan)
-        ok = random_report(args.plan, args.cases, args.seed, args.check)
+        ok = all([random_report(args.plan, args.cases, seed, args.check) for seed in args.seed or [1, 2]])
         dense_report(args.plan)
     except RuntimeError as exc:
         print(f"parablend bench: {exc}", file=sys.stderr)

@@ -30,7 +30,8 @@ any other generator meet it with A_j = amax_j where they do not overshoot.
 The argument (numbered as the code cites it):
 
 1. Forced stops. Exact duplicate waypoints (every joint holds) are dropped
-   first: there D_k may be 0 and nothing else follows. Then every segment
+   first: there D_k may be 0 and nothing else follows (our planner rests
+   there, docs/algorithm.md section 3, so for it they stay, as stops). Then every segment
    has a joint that moves, so D_k > 0. A joint that holds in a segment of
    positive duration is still all along it (C4), so its speed is 0 at both
    ends; a joint that reverses at P_k has q' >= 0 on one side and <= 0 on the
@@ -76,7 +77,9 @@ The argument (numbered as the code cites it):
 Rounding. The only approximation is double rounding in closed forms. Each
 T_{k,j} is lowered by SAFETY * (1 s + the run's time to x_{k+1}) (a few ulps
 of the run time are lost in the difference of step 3, far below that), and
-each cap raised by a factor 1 + SAFETY, so floating point errs low.
+each cap raised by a factor 1 + SAFETY, so floating point errs low
+(:func:`lower_bound`'s final max with :mod:`.bound` is that module's own
+rounding).
 """
 import math
 
@@ -131,8 +134,9 @@ def segment_times(runs, n_seg, vmax, acc, caps):
             span = hi - lo
             t_end = run_time_to(x[k + 1 - p] - lo, span, vmax, acc)
             t_seg = t_end - run_time_to(x[k - p] - lo, span, vmax, acc)
-            uncapped = run_time_to(x[k + 1 - p], length, vmax, acc) - run_time_to(x[k - p], length, vmax, acc)
-            out[k] = max(t_seg - SAFETY * (1.0 + t_end), uncapped)
+            u_end = run_time_to(x[k + 1 - p], length, vmax, acc)
+            uncapped = u_end - run_time_to(x[k - p], length, vmax, acc)
+            out[k] = max(t_seg, uncapped) - SAFETY * (1.0 + max(t_end, u_end))
     return out
 
 
@@ -161,10 +165,12 @@ def distinct_rows(wp):
     return np.array(keep)
 
 
-def coupled_bound(waypoints, vmax, acc):
+def coupled_bound(waypoints, vmax, acc, duplicates_stop=False):
     """Lower bound on the total time of every trajectory of the contract
     (module doc) through `waypoints` (K x N) with |v| <= vmax and |a| <= acc
-    (scalars or length-N arrays, deg/s and deg/s^2).
+    (scalars or length-N arrays, deg/s and deg/s^2). duplicates_stop: the
+    trajectories also rest at a waypoint that repeats the previous one (our
+    planner's via rule), so it is kept as a stop rather than dropped (step 1).
 
     Returns (total_s, seg_s): seg_s[k] (K-1 values) bounds the duration of
     the segment from P_k to P_{k+1}, and total_s = sum(seg_s).
@@ -176,7 +182,7 @@ def coupled_bound(waypoints, vmax, acc):
     if np.any(vmax <= 0) or np.any(acc <= 0) or not np.all(np.isfinite(wp)):
         raise ValueError("need finite waypoints, vmax > 0, acc > 0")
     seg_full = np.zeros(max(n_wp - 1, 0))
-    keep = distinct_rows(wp)
+    keep = np.arange(n_wp) if duplicates_stop else distinct_rows(wp)
     if len(keep) < 2:
         return 0.0, seg_full
     sub = wp[keep]
@@ -196,10 +202,10 @@ def coupled_bound(waypoints, vmax, acc):
 
 
 def lower_bound(waypoints, vmax, amax, ratio):
-    """The coupled bound for the planner's family (A = (1+r)/2 amax, module
-    doc), never below :func:`.bound.lower_bound`. Same arguments as that;
-    returns (total_s, seg_s)."""
+    """The coupled bound for the planner's family (A = (1+r)/2 amax, at rest
+    on every hold: module doc), never below :func:`.bound.lower_bound`. Same
+    arguments as that; returns (total_s, seg_s)."""
     base, _ = uncoupled_lower_bound(waypoints, vmax, amax, ratio)
     abar = (1.0 + ratio) / 2.0 * np.asarray(amax, dtype=float)
-    total, seg = coupled_bound(waypoints, vmax, abar)
+    total, seg = coupled_bound(waypoints, vmax, abar, duplicates_stop=True)
     return max(total, base), seg
