@@ -305,3 +305,13 @@ def test_baselines_mostly_meet_the_contract():
         motions = [justblend_motion(wp, vmax, amax, 0.0, None)]
         met += check_baseline(motions, wp, vmax, amax)
     assert met >= len(BASELINE_CASES) // 2
+
+
+def test_bound_cli_prints_both_bounds(tmp_path, capsys):
+    # amax 20/0.9 at r = 0.8 is the hand case's 20 deg/s^2 mean acceleration.
+    path = str(tmp_path / "hand.csv")
+    bench.write_waypoints(path, HAND_WP)
+    assert bound.main([path, "--vmax", "10", "--amax", repr(20 / 0.9), "--ratio", "0.8"]) == 0
+    out = capsys.readouterr().out
+    assert f"lower bound: {HAND_BOUND_PY_S:.6f} s" in out
+    assert f"coupled lower bound: {HAND_BOUND_S:.6f} s" in out

@@ -2,6 +2,9 @@
 
 ``python -m parablend bound WAYPOINTS.csv [--vmax V|V1,..] [--amax ..] [--ratio R]``
 
+(It also prints :mod:`.coupled`'s tighter bound, which sees the joints'
+shared waypoint instants; docs/bound.md.)
+
 Why a bound: it tells how far the planner's total time is from what any
 planner of this family could achieve, without trusting the planner itself.
 
@@ -136,7 +139,10 @@ def main(argv):
     try:
         wp, _ = read_waypoints(args.waypoints)
         n = wp.shape[1]
-        total, per_wp = lower_bound(wp, parse_limits(args.vmax, n), parse_limits(args.amax, n), args.ratio)
+        limits = parse_limits(args.vmax, n), parse_limits(args.amax, n)
+        total, per_wp = lower_bound(wp, *limits, args.ratio)
+        from .coupled import lower_bound as coupled_lower_bound  # it builds on this module
+        tight, _ = coupled_lower_bound(wp, *limits, args.ratio)
     except (OSError, ValueError) as exc:
         print(f"parablend bound: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -145,4 +151,5 @@ def main(argv):
         seg = t - per_wp[k - 1] if k else 0.0
         print(f"{k:>8} {t:>10.5f} {seg:>10.5f}")
     print(f"lower bound: {total:.6f} s")
+    print(f"coupled lower bound: {tight:.6f} s (parablend.verify.coupled)")
     return EXIT_OK
