@@ -145,8 +145,12 @@ def test_one_joint_through_inner_waypoints_is_still_the_bang_bang_time(inner):
 
 def test_joint_forced_to_nearly_stop_hand_value():
     total, seg = coupled.coupled_bound(HAND_WP, 10.0, 20.0)
+    # Step 6 (each speed cap alone): the hand value, segment by segment.
     assert seg == pytest.approx(HAND_SEG_S, abs=1e-9)
-    assert total == pytest.approx(HAND_BOUND_S, abs=1e-9)
+    assert sum(seg) == pytest.approx(HAND_BOUND_S, abs=1e-9)
+    # Step 8 (both brakings in the middle segment): up to the speed grid,
+    # the optimum itself, and never above it.
+    assert HAND_OPTIMUM_S - 5e-3 <= total <= HAND_OPTIMUM_S
     # bound.py at the same acceleration (ratio r gives abar = (1+r)/2 amax)
     base, _ = bound.lower_bound(HAND_WP, 10.0, 20.0 / 0.9, 0.8)
     assert base == pytest.approx(HAND_BOUND_PY_S, abs=1e-12)
@@ -175,6 +179,28 @@ def test_contract_check_sees_a_motion_that_backs_up():
         return q, v, a
 
     assert meets_contract(times, overshoot, HAND_WP, 10.0, 20.0) is not None
+
+
+@pytest.mark.parametrize("u_a, u_b, dur_s, acc", [
+    (5.0, 5.0, 1.0, 20.0),    # two whole triangles (5/20 + 5/20 <= 1 s)
+    (8.0, 6.0, 0.5, 20.0),    # the ramps cross above 0
+    (15.0, 2.0, 0.5, 20.0),   # the braking ramp stays above the other
+    (0.0, 0.0, 2.0, 20.0),    # at rest: no distance needed
+])
+def test_window_min_dist_is_the_integral_of_the_lower_envelope(u_a, u_b, dur_s, acc):
+    t = np.linspace(0.0, dur_s, 400001)
+    floor = np.maximum(0.0, np.maximum(u_a - acc * t, u_b - acc * (dur_s - t)))
+    area = np.sum((floor[1:] + floor[:-1]) / 2 * np.diff(t))
+    assert float(coupled.window_min_dist(u_a, u_b, dur_s, acc)) == pytest.approx(area, rel=1e-8, abs=1e-12)
+
+
+def test_max_exit_speed_is_where_the_distance_is_used_up():
+    # Hand case middle segment: 0.5 deg in >= 1.5 s at 20 deg/s^2 fits
+    # (u_a^2 + u_b^2) / 40 <= 0.5 while both triangles fit.
+    u = coupled.max_exit_speed(np.array([0.0, 2.5, 3.0, 4.5]), 0.5, 1.5, 20.0, 10.0)
+    assert u[:3] == pytest.approx([math.sqrt(20), math.sqrt(13.75), math.sqrt(11)], rel=1e-8)
+    assert np.all(u[:3] >= [math.sqrt(20), math.sqrt(13.75), math.sqrt(11)])  # rounded up
+    assert math.isnan(u[3])  # braking from 4.5 deg/s alone takes 0.506 deg
 
 
 def test_duplicate_waypoints_take_no_time_and_are_not_stops():
@@ -314,4 +340,5 @@ def test_bound_cli_prints_both_bounds(tmp_path, capsys):
     assert bound.main([path, "--vmax", "10", "--amax", repr(20 / 0.9), "--ratio", "0.8"]) == 0
     out = capsys.readouterr().out
     assert f"lower bound: {HAND_BOUND_PY_S:.6f} s" in out
-    assert f"coupled lower bound: {HAND_BOUND_S:.6f} s" in out
+    tight = float(out.split("coupled lower bound: ")[1].split()[0])
+    assert HAND_OPTIMUM_S - 5e-3 <= tight <= HAND_OPTIMUM_S

@@ -72,14 +72,15 @@ def run_time_to(x, length, vmax, abar):
 
     The integral of dx / env(x) from 0 to x, in closed form per piece:
     accelerate on sqrt(2 abar x) up to x1, cruise at vmax up to x2 = L - x1,
-    decelerate on sqrt(2 abar (L - x)).
+    decelerate on sqrt(2 abar (L - x)). x and length may be numpy arrays
+    (elementwise; parablend.verify.coupled evaluates many at once).
     """
-    x = min(max(x, 0.0), length)
-    x1 = min(vmax * vmax / (2.0 * abar), length / 2.0)
+    x = np.minimum(np.maximum(x, 0.0), length)
+    x1 = np.minimum(vmax * vmax / (2.0 * abar), length / 2.0)
     x2 = length - x1
-    t_acc = math.sqrt(2.0 * min(x, x1) / abar)
-    t_cruise = max(0.0, min(x, x2) - x1) / vmax
-    t_dec = math.sqrt(2.0 * x1 / abar) - math.sqrt(2.0 * min(length - x, x1) / abar)
+    t_acc = np.sqrt(2.0 * np.minimum(x, x1) / abar)
+    t_cruise = np.maximum(0.0, np.minimum(x, x2) - x1) / vmax
+    t_dec = np.sqrt(2.0 * x1 / abar) - np.sqrt(2.0 * np.minimum(length - x, x1) / abar)
     return t_acc + t_cruise + t_dec
 
 

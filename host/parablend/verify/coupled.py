@@ -73,6 +73,23 @@ The argument (numbered as the code cites it):
    the uncapped time of step 3 (the :mod:`.bound` time), and
    :func:`lower_bound` the max with :func:`.bound.lower_bound`, so it is
    never below :mod:`.bound`.
+7. Pairs. Step 4 caps the speeds at P_k and at P_{m+1} one at a time, but a
+   joint that passes both (inner waypoints of one run) and covers S in the
+   window k..m between them (duration D >= B) must fit both brakings:
+   S >= g(u_k, u_{m+1}, D) >= g(u_k, u_{m+1}, B), g the integral over
+   [0, D] of max(0, u_k - A s, u_{m+1} - A (D - s)) (the lower velocity
+   envelope; it grows with D as the two ramps separate, and with each speed).
+   Segment a = k-1 lasts at least t_a(u_k) (step 3 with the cap at P_k set
+   to u_k) and b = m+1 at least t_b(u_{m+1}); both fall as the speed grows.
+   So D_a + D_b >= X = min over feasible (u_k, u_{m+1}) of t_a + t_b. On a
+   cell [lo, hi] of u_k, t_a >= t_a(hi) and u_{m+1} <= u_max(lo) (the largest
+   exit speed g allows from lo, by bisection, rounded up; g(lo, 0) > S: no
+   trajectory enters the cell), so min over cells of t_a(hi) +
+   t_b(u_max(lo)) <= X (cells: PAIR_CELLS, the three lowest refined once).
+8. Pair total. For pairs (a, b) that share no segment,
+   sum_k D_k >= sum over the others of B_k + sum over the pairs of
+   max(X, B_a + B_b): the total adds each chosen pair's X - B_a - B_b > 0
+   (chosen greedily; any choice is valid).
 
 Rounding. The only approximation is double rounding in closed forms. Each
 T_{k,j} is lowered by SAFETY * (1 s + the run's time to x_{k+1}) (a few ulps
@@ -91,6 +108,9 @@ from .bound import forced_stops, lower_bound as uncoupled_lower_bound, run_time_
 SAFETY = 1e-12
 #: Longest window of segments in step 4.
 WINDOW = 8
+#: Longest window of step 7 and cells of its speed grid (refined once).
+PAIR_WINDOW = 3
+PAIR_CELLS = 64
 #: Most rounds of step 5 (the caps converge in a handful on the bench's sets).
 ROUNDS = 60
 
@@ -117,6 +137,24 @@ def runs_of(pos):
     return [(p, q, np.abs(pos[p:q + 1] - pos[p])) for p, q in zip(stops[:-1], stops[1:])]
 
 
+def cone_ends(p, q, x, vmax, acc, caps):
+    """Step 2 on the run p..q: c_f[i] = max over waypoints <= i of
+    x - w^2/2A, c_b[i] = min over waypoints >= i of x + w^2/2A (the stops
+    with w = 0, the inner ones with their caps, at most vmax)."""
+    w2 = np.array([0.0] + [min(caps[i], vmax) ** 2 for i in range(p + 1, q)] + [0.0])
+    c_f = np.maximum.accumulate(x - w2 / (2.0 * acc))
+    c_b = np.minimum.accumulate((x + w2 / (2.0 * acc))[::-1])[::-1]
+    return c_f, c_b
+
+
+def piece_time(x_lo, x_hi, c_f, c_b, vmax, acc):
+    """Step 3: the time from x_lo to x_hi under the envelope of a rest-to-rest
+    run from c_f to c_b (c_f <= x_lo <= x_hi <= c_b), lowered for rounding;
+    c_f or c_b may be arrays (one time each)."""
+    t_end = run_time_to(x_hi - c_f, c_b - c_f, vmax, acc)
+    return t_end - run_time_to(x_lo - c_f, c_b - c_f, vmax, acc) - SAFETY * (1.0 + t_end)
+
+
 def segment_times(runs, n_seg, vmax, acc, caps):
     """Step 2-3: per segment, the joint's shortest time given speed caps
     (caps[i] bounds its speed at waypoint i; only inner waypoints of a run
@@ -126,9 +164,7 @@ def segment_times(runs, n_seg, vmax, acc, caps):
         length = x[-1]
         if length <= 0.0:
             continue
-        w2 = np.array([0.0] + [min(caps[i], vmax) ** 2 for i in range(p + 1, q)] + [0.0])
-        c_f = np.maximum.accumulate(x - w2 / (2.0 * acc))             # over i <= k
-        c_b = np.minimum.accumulate((x + w2 / (2.0 * acc))[::-1])[::-1]  # over i >= k
+        c_f, c_b = cone_ends(p, q, x, vmax, acc, caps)
         for k in range(p, q):
             lo, hi = c_f[k - p], c_b[k + 1 - p]
             span = hi - lo
@@ -159,6 +195,91 @@ def new_caps(runs, dist, seg_s, vmax, acc, caps):
     return out
 
 
+def window_min_dist(u_a, u_b, dur_s, acc):
+    """Step 7: the least distance a joint covers in dur_s from speed u_a to
+    u_b without backing up, |u'| <= acc: the integral over [0, dur_s] of
+    max(0, u_a - A t, u_b - A (dur_s - t)) (arrays broadcast)."""
+    ab = acc * dur_s
+    hi, lo = np.maximum(u_a, u_b), np.minimum(u_a, u_b)
+    both = (u_a * u_a + u_b * u_b) / (2.0 * acc)             # two whole triangles
+    one = hi * dur_s - acc * dur_s * dur_s / 2.0              # one ramp above the other
+    c = (u_a + u_b - ab) / 2.0                                # where the ramps cross
+    cut = (u_a * u_a + u_b * u_b - 2.0 * c * c) / (2.0 * acc)
+    return np.where(u_a + u_b <= ab, both, np.where(hi - lo >= ab, one, cut))
+
+
+def max_exit_speed(u_a, dist, dur_s, acc, cap):
+    """Step 7: per u_a, an upper bound on the speed u_b <= cap at which the
+    joint can leave a window of dist and duration >= dur_s entered at u_a
+    (window_min_dist grows with u_b); NaN where even u_b = 0 covers too much.
+    dist is first raised by a margin far above window_min_dist's rounding, so
+    every answer is an upper bound for the true dist too."""
+    u_a = np.asarray(u_a, dtype=float)
+    dist = dist * (1.0 + 1e-9) + 1e-12
+    lo, hi = np.zeros(u_a.shape), np.full(u_a.shape, cap)
+    for _ in range(48):  # hi - lo = cap / 2^48: far below what a time notices
+        mid = (lo + hi) / 2.0
+        fits = window_min_dist(u_a, mid, dur_s, acc) <= dist
+        lo, hi = np.where(fits, mid, lo), np.where(fits, hi, mid)
+    out = np.where(window_min_dist(u_a, cap, dur_s, acc) <= dist, cap, hi)
+    return np.where(window_min_dist(u_a, 0.0, dur_s, acc) <= dist, out, np.nan)
+
+
+def pair_bounds(runs, seg_s, vmax, acc, caps):
+    """Step 7 for one joint: (a, b, X) with D_a + D_b >= X, for windows
+    k..m between two inner waypoints P_k and P_{m+1} of a run (up to
+    PAIR_WINDOW segments), a = k-1, b = m+1."""
+    out = []
+    for p, q, x in runs:
+        if x[-1] <= 0.0:
+            continue
+        c_f, c_b = cone_ends(p, q, x, vmax, acc, caps)
+        for k in range(p + 1, q - 1):
+            for m in range(k, min(q - 1, k + PAIR_WINDOW)):
+                a, b = k - 1, m + 1
+                dist, dur_s = x[m + 1 - p] - x[k - p], float(np.sum(seg_s[k:m + 1]))
+
+                def t_a(u):  # segment a, speed <= u at its end P_k
+                    return piece_time(x[a - p], x[k - p], c_f[a - p],
+                                      np.minimum(x[k - p] + u * u / (2.0 * acc), c_b[k + 1 - p]), vmax, acc)
+
+                def t_b(u):  # segment b, speed <= u at its start P_{m+1}
+                    return piece_time(x[b - p], x[b + 1 - p],
+                                      np.maximum(x[b - p] - u * u / (2.0 * acc), c_f[m - p]), c_b[b + 1 - p],
+                                      vmax, acc)
+
+                # (0, 0) is always feasible, so X <= t_a(0) + t_b(0): skip what cannot gain.
+                if t_a(0.0) + t_b(0.0) <= seg_s[a] + seg_s[b]:
+                    continue
+                w_a, w_b = min(caps[k], vmax), min(caps[m + 1], vmax)
+
+                def cells(lo, hi):  # per cell [lo, hi] of u_a: a lower bound on t_a + t_b
+                    u_b = max_exit_speed(lo, dist, dur_s, acc, w_b)
+                    return np.where(np.isnan(u_b), np.inf, t_a(hi) + t_b(np.nan_to_num(u_b)))
+
+                grid = np.linspace(0.0, w_a, PAIR_CELLS + 1)
+                low = cells(grid[:-1], grid[1:])
+                best = np.argsort(low)[:3]  # refine the likeliest cells, keep the others' bounds
+                fine = np.concatenate([np.linspace(grid[i], grid[i + 1], PAIR_CELLS + 1) for i in best])
+                edge = np.arange(len(fine) - 1) % (PAIR_CELLS + 1) != PAIR_CELLS  # not across two cells
+                refined = cells(fine[:-1][edge], fine[1:][edge])
+                out.append((a, b, min(float(np.min(refined)), float(np.min(np.delete(low, best), initial=np.inf)))))
+    return out
+
+
+def pair_gain(pairs, seg_s):
+    """Step 8: the extra time of pairs whose segments do not overlap
+    (greedy, largest gain first)."""
+    used, gain = set(), 0.0
+    for extra, a, b in sorted(((x_s - seg_s[a] - seg_s[b], a, b) for a, b, x_s in pairs), reverse=True):
+        if extra <= 0.0:
+            break
+        if a not in used and b not in used:
+            used.update((a, b))
+            gain += extra
+    return gain
+
+
 def distinct_rows(wp):
     """Step 1: indices of the waypoints kept once exact duplicates are dropped."""
     keep = [0] + [k for k in range(1, len(wp)) if np.any(wp[k] != wp[k - 1])]
@@ -173,7 +294,8 @@ def coupled_bound(waypoints, vmax, acc, duplicates_stop=False):
     planner's via rule), so it is kept as a stop rather than dropped (step 1).
 
     Returns (total_s, seg_s): seg_s[k] (K-1 values) bounds the duration of
-    the segment from P_k to P_{k+1}, and total_s = sum(seg_s).
+    the segment from P_k to P_{k+1} (step 6), and total_s >= sum(seg_s)
+    adds step 8's pair gains, which bound sums of two durations only.
     """
     wp = np.atleast_2d(np.asarray(waypoints, dtype=float))
     n_wp, n_joints = wp.shape
@@ -196,9 +318,10 @@ def coupled_bound(waypoints, vmax, acc, duplicates_stop=False):
         if np.all(capped >= caps * (1.0 - 1e-12)):
             break  # converged: a further round would change B by rounding only
         caps = np.minimum(caps, capped)
+    pairs = [pr for j in range(n_joints) for pr in pair_bounds(runs[j], seg, vmax[j], acc[j], caps[j])]
     # Each segment of the original maps to its kept row; the dropped ones take 0.
     seg_full[keep[1:] - 1] = seg
-    return float(np.sum(seg_full)), seg_full
+    return float(np.sum(seg_full) + pair_gain(pairs, seg)), seg_full
 
 
 def lower_bound(waypoints, vmax, amax, ratio):
