@@ -17,7 +17,10 @@ passing P1 at v1 costs 2.5 + v1^2/400 - v1/20 s for the first segment (20 deg
 from rest), P2 at v2 0.05 s less for the third (19.5 deg to rest), and the
 middle one needs (v1^2 + v2^2)/40 <= 0.5 deg (brake to rest and back), so
 v1 = v2 = sqrt(10): 1.5 + 4.95 + 2 (10/400 - sqrt(10)/20) = 6.18377 s, a
-trajectory built below and checked against the contract.
+trajectory built below and checked against the contract. The per-segment
+bound (coupled's step 6) is the 6.10279 s above; with the pair step (7-8),
+which sees both brakings at once, the total reaches the optimum up to its
+speed grid (within 5 ms, never above).
 """
 import math
 import os
@@ -244,9 +247,10 @@ def test_seed2_case154_is_coupling_limited():
     # well above bound.py's 4.713 s.
     (case,) = bench_cases(2, [154])
     base, _ = bound.lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
-    total, _ = coupled.lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
+    total, seg = coupled.lower_bound(case["wp"], case["vmax"], case["amax"], case["ratio"])
     assert base == pytest.approx(4.713, abs=1e-3)
-    assert total > 5.79
+    assert sum(seg) > 5.79  # the caps alone (steps 1-6)
+    assert total > 5.9      # with the pairs (steps 7-8)
 
 
 # --- never above real trajectories -----------------------------------------
