@@ -150,7 +150,7 @@ def cone_ends(p, q, x, vmax, acc, caps):
 def piece_time(x_lo, x_hi, c_f, c_b, vmax, acc):
     """Step 3: the time from x_lo to x_hi under the envelope of a rest-to-rest
     run from c_f to c_b (c_f <= x_lo <= x_hi <= c_b), lowered for rounding;
-    c_f or c_b may be arrays (one time each)."""
+    any of them may be arrays (one time each)."""
     t_end = run_time_to(x_hi - c_f, c_b - c_f, vmax, acc)
     return t_end - run_time_to(x_lo - c_f, c_b - c_f, vmax, acc) - SAFETY * (1.0 + t_end)
 
@@ -165,14 +165,10 @@ def segment_times(runs, n_seg, vmax, acc, caps):
         if length <= 0.0:
             continue
         c_f, c_b = cone_ends(p, q, x, vmax, acc, caps)
-        for k in range(p, q):
-            lo, hi = c_f[k - p], c_b[k + 1 - p]
-            span = hi - lo
-            t_end = run_time_to(x[k + 1 - p] - lo, span, vmax, acc)
-            t_seg = t_end - run_time_to(x[k - p] - lo, span, vmax, acc)
-            u_end = run_time_to(x[k + 1 - p], length, vmax, acc)
-            uncapped = u_end - run_time_to(x[k - p], length, vmax, acc)
-            out[k] = max(t_seg, uncapped) - SAFETY * (1.0 + max(t_end, u_end))
+        # all the run's segments k = p..q-1 at once: from x_k to x_{k+1}
+        x_lo, x_hi = x[:-1], x[1:]
+        out[p:q] = np.maximum(piece_time(x_lo, x_hi, c_f[:-1], c_b[1:], vmax, acc),
+                              piece_time(x_lo, x_hi, 0.0, length, vmax, acc))  # step 6: never below bound.py
     return out
 
 
@@ -217,7 +213,7 @@ def max_exit_speed(u_a, dist, dur_s, acc, cap):
     u_a = np.asarray(u_a, dtype=float)
     dist = dist * (1.0 + 1e-9) + 1e-12
     lo, hi = np.zeros(u_a.shape), np.full(u_a.shape, cap)
-    for _ in range(48):  # hi - lo = cap / 2^48: far below what a time notices
+    for _ in range(32):  # hi - lo = cap / 2^32: far below what a time notices
         mid = (lo + hi) / 2.0
         fits = window_min_dist(u_a, mid, dur_s, acc) <= dist
         lo, hi = np.where(fits, mid, lo), np.where(fits, hi, mid)
