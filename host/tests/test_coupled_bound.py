@@ -346,3 +346,14 @@ def test_bound_cli_prints_both_bounds(tmp_path, capsys):
     assert f"lower bound: {HAND_BOUND_PY_S:.6f} s" in out
     tight = float(out.split("coupled lower bound: ")[1].split()[0])
     assert HAND_OPTIMUM_S - 5e-3 <= tight <= HAND_OPTIMUM_S
+
+
+def test_bench_prints_time_over_the_coupled_bound(capsys):
+    assert bench.random_report(plan_binary(), 3, 2, False)
+    out = capsys.readouterr().out
+    assert "random set: 3 cases, seed 2 (time / lower bound)" in out  # the existing line stays
+    line = next(s for s in out.splitlines() if "time / coupled bound" in s)
+    mean = float(line.split("coupled bound mean ")[1].split(",")[0])
+    worst = float(line.split("worst ")[1].split()[0])
+    assert 1.0 <= mean <= worst
+    assert "(case " in line

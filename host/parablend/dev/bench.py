@@ -150,7 +150,7 @@ def random_report(plan, n_cases, seed, run_checks):
           f"worst {worst_c[7]:.4f} (case {int(worst_c[0])}, {worst_c[3]:.4f} s vs {worst_c[6]:.4f} s); "
           f"coupled / bound mean {np.mean(arr[:, 6] / np.maximum(arr[:, 4], 1e-300)):.4f}")
     print(f"  dips: {n_dips} joint-segments dip ({n_stops} come to a stop) of {n_moving} that move")
-    below = int(np.sum(arr[:, 5] < 1.0 - 1e-9)) + int(np.sum(arr[:, 7] < 1.0 - 1e-9))
+    below = int(np.sum(np.minimum(arr[:, 5], arr[:, 7]) < 1.0 - 1e-9))
     if run_checks:
         print(f"  checks: {n_viol} violations over {n_cases} trajectories")
     if below:
