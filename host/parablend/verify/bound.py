@@ -2,6 +2,9 @@
 
 ``python -m parablend bound WAYPOINTS.csv [--vmax V|V1,..] [--amax ..] [--ratio R]``
 
+(It also prints :mod:`.coupled`'s tighter bound, which sees the joints'
+shared waypoint instants; docs/bound.md.)
+
 Why a bound: it tells how far the planner's total time is from what any
 planner of this family could achieve, without trusting the planner itself.
 
@@ -69,14 +72,15 @@ def run_time_to(x, length, vmax, abar):
 
     The integral of dx / env(x) from 0 to x, in closed form per piece:
     accelerate on sqrt(2 abar x) up to x1, cruise at vmax up to x2 = L - x1,
-    decelerate on sqrt(2 abar (L - x)).
+    decelerate on sqrt(2 abar (L - x)). x and length may be numpy arrays
+    (elementwise; parablend.verify.coupled evaluates many at once).
     """
-    x = min(max(x, 0.0), length)
-    x1 = min(vmax * vmax / (2.0 * abar), length / 2.0)
+    x = np.minimum(np.maximum(x, 0.0), length)
+    x1 = np.minimum(vmax * vmax / (2.0 * abar), length / 2.0)
     x2 = length - x1
-    t_acc = math.sqrt(2.0 * min(x, x1) / abar)
-    t_cruise = max(0.0, min(x, x2) - x1) / vmax
-    t_dec = math.sqrt(2.0 * x1 / abar) - math.sqrt(2.0 * min(length - x, x1) / abar)
+    t_acc = np.sqrt(2.0 * np.minimum(x, x1) / abar)
+    t_cruise = np.maximum(0.0, np.minimum(x, x2) - x1) / vmax
+    t_dec = np.sqrt(2.0 * x1 / abar) - np.sqrt(2.0 * np.minimum(length - x, x1) / abar)
     return t_acc + t_cruise + t_dec
 
 
@@ -136,7 +140,10 @@ def main(argv):
     try:
         wp, _ = read_waypoints(args.waypoints)
         n = wp.shape[1]
-        total, per_wp = lower_bound(wp, parse_limits(args.vmax, n), parse_limits(args.amax, n), args.ratio)
+        limits = parse_limits(args.vmax, n), parse_limits(args.amax, n)
+        total, per_wp = lower_bound(wp, *limits, args.ratio)
+        from .coupled import lower_bound as coupled_lower_bound  # it builds on this module
+        tight, _ = coupled_lower_bound(wp, *limits, args.ratio)
     except (OSError, ValueError) as exc:
         print(f"parablend bound: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -145,4 +152,5 @@ def main(argv):
         seg = t - per_wp[k - 1] if k else 0.0
         print(f"{k:>8} {t:>10.5f} {seg:>10.5f}")
     print(f"lower bound: {total:.6f} s")
+    print(f"coupled lower bound: {tight:.6f} s (parablend.verify.coupled)")
     return EXIT_OK
