@@ -11,9 +11,10 @@ import math
 
 import numpy as np
 
-from .constants import MAX_REFIT_ATTEMPTS, S_STEPS, SEGMENT_TICKS_MAX, TICK_SLACK
+from .constants import EPS, MAX_REFIT_ATTEMPTS, S_STEPS, SEGMENT_TICKS_MAX, TICK_SLACK
 from .profile import HOLD
 from .segment import OK, TOO_FAST, PlanError, fit, min_time
+from .sync import no_dip_speed, stretch
 from .via import passes, reach, via_speed
 
 
@@ -105,15 +106,98 @@ def _fit_joint(law, us, ue, s, dur, cap, solve_bias=0.0):
     return kept
 
 
-def plan_segments(q, caps, cfg, laws, solve_bias=0.0):
+def plan_segments(q, caps, cfg, laws, solve_bias=0.0, sync=False):
     """Plans every segment of the K x N waypoint array ``q`` (sec. 4).
 
     ``caps`` is K x N (:func:`targets`, or :class:`RowTargets`). Returns a list of K-1
     :class:`SegmentPlan` (:func:`iter_segments`, all kept)."""
-    return list(iter_segments(q, caps, cfg, laws, solve_bias))
+    return list(iter_segments(q, caps, cfg, laws, solve_bias, sync))
 
 
-def iter_segments(q, caps, cfg, laws, solve_bias=0.0):
+def _vias(laws, cfg, q, caps, k, us):
+    """Today's via speeds at ``P_k`` (V1-V4, sec. 3) of the joints passing it,
+    for ``M_k = P_{k-1} -> P_k`` entered at speeds ``us``: ``(ue, pass_mask)``,
+    ``ue = 0`` where a joint stops (and everywhere on the last waypoint)."""
+    K, N = q.shape
+    sg, dist = _move(q, k - 1)
+    ue = np.zeros(N)
+    pass_mask = np.zeros(N, dtype=bool)
+    if k == K - 1:
+        return ue, pass_mask
+    sgn, distn = _move(q, k)
+    pass_mask = np.array([passes(sg[j], sgn[j]) for j in range(N)])
+    if pass_mask.any():
+        cap, capn = caps[k], caps[k + 1]
+        t_next = next_lower_bound(laws, cfg, distn, pass_mask, capn)
+        for j in np.flatnonzero(pass_mask):
+            ue[j] = via_speed(laws[j], float(us[j]), float(dist[j]), float(distn[j]),
+                              float(cap[j]), float(capn[j]), t_next)
+    return ue, pass_mask
+
+
+def _min_ticks(laws, cfg, us, ue, dist, cap):
+    """R3: ``max(1, ceil_ticks(max_j Tmin_j))`` and the joints' ``Tmin``."""
+    tm = np.array([min_time(laws[j], float(us[j]), float(ue[j]), float(dist[j]), float(cap[j]))
+                   for j in range(len(laws))])
+    return max(1, ceil_ticks(float(tm.max()), cfg.rate_hz)), tm
+
+
+def _sync_vias(laws, cfg, q, caps, k, us, ue_t, pass_mask):
+    """Via speeds at ``P_k`` chosen with ``M_{k+1}``'s duration estimated
+    (sec. 3, E, V4', V4k): returns ``(ue, n, ue2, T2)``, ``n`` the ticks of
+    ``M_k`` (R3) and ``(ue2, T2)`` the estimate E that V5 uses too.
+
+    (E) with ``u0`` (V1-V3 of each passing joint, 0 for the others) at
+    ``P_k`` and today's via speeds ``ue2`` at ``P_{k+1}`` from there,
+    ``T2 = ceil_ticks(max_j Tmin(u0_j, ue2_j, |M_{k+1,j}|)) dt``.
+    (V4') V4 against ``T2`` and the joint's own ``ue2``. (V4k) if that makes
+    ``M_k`` longer than today's speeds ``ue_t`` do, every joint whose
+    ``Tmin`` exceeds today's duration takes the larger of the two speeds."""
+    N = q.shape[1]
+    _, dist = _move(q, k - 1)
+    _, distn = _move(q, k)
+    cap, capn = caps[k], caps[k + 1]
+    u0 = np.zeros(N)
+    for j in np.flatnonzero(pass_mask):
+        u0[j] = via_speed(laws[j], float(us[j]), float(dist[j]), float(distn[j]),
+                          float(cap[j]), float(capn[j]), 0.0)
+    ue2, _ = _vias(laws, cfg, q, caps, k + 1, u0)
+    n2, tm2 = _min_ticks(laws, cfg, u0, ue2, distn, capn)
+    T2 = n2 * cfg.dt if tm2.max() > 0.0 else 0.0
+    ue = np.zeros(N)
+    for j in np.flatnonzero(pass_mask):
+        ue[j] = via_speed(laws[j], float(us[j]), float(dist[j]), float(distn[j]),
+                          float(cap[j]), float(capn[j]), T2, float(ue2[j]))
+    n, tm = _min_ticks(laws, cfg, us, ue, dist, cap)
+    n_t, _ = _min_ticks(laws, cfg, us, ue_t, dist, cap)
+    if n > n_t:
+        for j in np.flatnonzero(pass_mask):
+            if tm[j] > n_t * cfg.dt * (1 + EPS):
+                ue[j] = max(ue[j], ue_t[j])
+        n, _ = _min_ticks(laws, cfg, us, ue, dist, cap)
+    return ue, n, ue2, T2
+
+
+def _no_dip_ahead(laws, cfg, q, caps, k, us, ue, n, ue2, T2, pass_mask):
+    """(V5, sec. 3) a passing joint with ``ue2 > 0`` lowers its speed at
+    ``P_k`` to the largest ``x <= ue`` with ``d_m(x, ue2, T2) <= |M_{k+1}|``
+    (then reachable, V3), kept only if ``Tmin`` of ``M_k`` stays within
+    ``n`` ticks. Changes ``ue`` in place."""
+    _, dist = _move(q, k - 1)
+    _, distn = _move(q, k)
+    cap = caps[k]
+    for j in np.flatnonzero(pass_mask):
+        if ue2[j] <= 0.0:
+            continue
+        x = no_dip_speed(laws[j], float(ue2[j]), float(ue[j]), float(distn[j]), T2)
+        if x >= ue[j]:
+            continue
+        x = reach(laws[j], float(us[j]), float(dist[j]), x)
+        if min_time(laws[j], float(us[j]), x, float(dist[j]), float(cap[j])) <= n * cfg.dt * (1 + EPS):
+            ue[j] = x
+
+
+def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=False):
     """Yields the :class:`SegmentPlan` of each segment in order, planning
     one segment per step: a caller that evaluates and drops each one keeps
     only the waypoints in memory (``parablend plan`` on a long file).
@@ -122,37 +206,26 @@ def iter_segments(q, caps, cfg, laws, solve_bias=0.0):
     refit of step 3 (:func:`.segment.fit`): it moves each cruise speed within
     its rounding window and changes no decision. The tests use a few ulps of
     it to measure how well the cruise speeds are determined.
+
+    ``sync`` (default) applies the rules that choose via speeds and profiles
+    once the common duration is known (E, V4', V4k, V5, R4', R6; issue 10);
+    ``sync=False`` is the planner before them (V1-V4, R3, R4), kept to
+    measure what they change.
     """
     K, N = q.shape
     rate, dt = cfg.rate_hz, cfg.dt
     v_end = np.zeros(N)          # signed speeds at the previous waypoint
-    # Sign and length of each move, one segment ahead (the rows of
-    # np.diff(q, axis=0), without a K x N array of them).
-    nxt = _move(q, 0) if K > 1 else None
     for k in range(1, K):        # segment M_k: P_{k-1} -> P_k
         i = k - 1
-        (sg, dist), cap = nxt, caps[k]
-        last = k == K - 1
-        nxt = None if last else _move(q, k)
+        (sg, dist), cap = _move(q, i), caps[k]
         us = np.where((sg != 0) & (np.sign(v_end) == sg), np.abs(v_end), 0.0)
-        pass_mask = np.zeros(N, dtype=bool)
-        if not last:
-            pass_mask = np.array([passes(sg[j], nxt[0][j]) for j in range(N)])
-        ue = np.zeros(N)
-        if pass_mask.any():
-            cap_next = caps[k + 1]
-            t_next = next_lower_bound(laws, cfg, nxt[1], pass_mask, cap_next)
-            for j in np.flatnonzero(pass_mask):
-                ue[j] = via_speed(laws[j], float(us[j]), float(dist[j]),
-                                  float(nxt[1][j]), float(cap[j]),
-                                  float(cap_next[j]), t_next)
+        ue, pass_mask = _vias(laws, cfg, q, caps, k, us)
         # step 2: synchronised duration (R3).
-        T = 0.0
-        for j in range(N):
-            T = max(T, min_time(laws[j], float(us[j]), float(ue[j]),
-                                float(dist[j]), float(cap[j])))
-        n = max(1, ceil_ticks(T, rate))
-        # step 3: refit every moving joint to n ticks (R4).
+        n, _ = _min_ticks(laws, cfg, us, ue, dist, cap)
+        if sync and pass_mask.any():
+            ue, n, ue2, T2 = _sync_vias(laws, cfg, q, caps, k, us, ue, pass_mask)
+            _no_dip_ahead(laws, cfg, q, caps, k, us, ue, n, ue2, T2, pass_mask)
+        # step 3: refit every moving joint to n ticks (R4, R4', R6).
         for _attempt in range(MAX_REFIT_ATTEMPTS):
             if n > SEGMENT_TICKS_MAX:
                 raise ValueError(f"segment {k}: more than 2^31 ticks ({n})")
@@ -162,10 +235,15 @@ def iter_segments(q, caps, cfg, laws, solve_bias=0.0):
                 if sg[j] == 0.0:
                     profiles.append(HOLD)
                     continue
-                prof = _fit_joint(laws[j], float(us[j]), float(ue[j]),
+                uej = float(ue[j])
+                if sync and uej > 0.0 and us[j] > 0.0:   # R4'
+                    uej = no_dip_speed(laws[j], float(us[j]), uej, float(dist[j]), dur)
+                prof = _fit_joint(laws[j], float(us[j]), uej,
                                   float(dist[j]), dur, float(cap[j]), solve_bias)
                 if prof is None:
                     break
+                if sync:                                   # R6
+                    prof = stretch(laws[j], prof, float(dist[j]), dur, float(cap[j]))
                 profiles.append(prof.with_sign(sg[j]))
             if len(profiles) == N:
                 break

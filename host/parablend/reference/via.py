@@ -33,14 +33,19 @@ def reach(law, u_prev, s, u):
                    u_prev if u > u_prev else 0.0, u, V_STEPS)
 
 
-def via_speed(law, u_prev, s, sn, cap, capn, t_next):
+def via_speed(law, u_prev, s, sn, cap, capn, t_next, ue_next=None):
     """Passing speed at ``P_k`` (sec. 3: V1, V2, V4, then V3) of a joint that
     passes it.
 
     ``u_prev``: speed at ``P_{k-1}``; ``s = |M_k|``, ``sn = |M_{k+1}|``;
     ``cap``, ``capn``: targets of ``M_k`` and ``M_{k+1}``; ``t_next``: lower
-    bound of ``M_{k+1}``'s duration (0: none).
+    bound of ``M_{k+1}``'s duration (0: none). ``ue_next``: the speed V4
+    leaves ``M_{k+1}`` at, ``capn`` by default (V4); V4' passes the
+    estimate E's duration as ``t_next`` and the joint's own estimated speed
+    at ``P_{k+1}`` here.
     """
+    if ue_next is None:
+        ue_next = capn
     # (V1) keep the faster speed through P_k.
     u = max(cap, capn)
 
@@ -53,10 +58,10 @@ def via_speed(law, u_prev, s, sn, cap, capn, t_next):
     if stop(u) > sn:
         u = keep_lo(lambda x: stop(x) <= sn, 0.0, u, V_STEPS)
 
-    # (V4) M_{k+1} must be coverable in t_next from u, leaving at capn.
+    # (V4) M_{k+1} must be coverable in t_next from u, leaving at ue_next.
     if t_next > 0.0:
         def ok(x):
-            return fit(law, x, capn, sn, t_next, capn)[0] != TOO_FAST
+            return fit(law, x, ue_next, sn, t_next, capn)[0] != TOO_FAST
 
         if not ok(u) and ok(0.0):
             u = keep_lo(ok, 0.0, u, V_STEPS)
