@@ -6,7 +6,7 @@
 void pb_ho_init(pb_handoff_t *h)
 {
     memset(h, 0, sizeof *h);
-    h->run_buf = (uint8_t)(PB_HO_BUFS - 1u); /* nothing runs: buffers 0 and 1 are free */
+    h->run_buf = (uint8_t)(PB_HO_BUFS - 1u); /* nothing runs: buffers 0 .. 2 are free */
 }
 
 pb_prep_t *pb_ho_claim(pb_handoff_t *h, int v)
@@ -14,8 +14,9 @@ pb_prep_t *pb_ho_claim(pb_handoff_t *h, int v)
     h->var_tag[v] = 0u;
     PB_BARRIER();
     const uint32_t run = h->run_buf;
-    /* The v-th buffer that is not the running one (REST first, H3). */
-    uint32_t b = (v == PB_HO_REST) ? 0u : 1u;
+    /* The buffers that are not the running one: REST first, then NEXT,
+     * then NORMAL (H3). */
+    uint32_t b = (uint32_t)(PB_HO_VARIANTS - 1 - v);
     if (b >= run) {
         b++;
     }

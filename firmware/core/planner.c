@@ -4,6 +4,7 @@
 #include "parablend/via.h"
 #include "parablend/brake.h"
 #include "parablend/bisect.h"
+#include "parablend/sync.h"
 
 /// (R4) bounded search for a common duration every joint can fit.
 #define PB_MAX_EXTEND 64
@@ -77,6 +78,7 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
         p->plan_q_deg[j] = q0_deg[j];
         p->plan_v_deg_s[j] = PB_R(0.0);
         p->norm_v_deg_s[j] = PB_R(0.0);
+        p->next_v_deg_s[j] = PB_R(0.0);
         p->pos_deg[j] = q0_deg[j];
         p->vel_deg_s[j] = PB_R(0.0);
         p->acc_deg_s2[j] = PB_R(0.0);
@@ -122,38 +124,10 @@ static pb_real_t sign_of(pb_real_t x)
     return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
 }
 
-/// (R3) ticks for a duration: rounded up, with 1e-9 tick of slack so that a
-/// duration that is a whole number of ticks is not pushed to the next one.
+/// (R3) ticks for a duration (sync.h pb_sync_ticks).
 static pb_real_t ticks_for(const pb_planner_t *p, pb_real_t dur_s)
 {
-    const pb_real_t x = dur_s * (pb_real_t)p->cfg.rate_hz;
-    pb_real_t n = PB_CEIL(x - PB_R(1e-9) - x * PB_TICK_REL);
-    return n < PB_R(1.0) ? PB_R(1.0) : n;
-}
-
-/// Lower bound of the next segment's duration (for V4): joints that must
-/// start it from rest need at least their own shortest time; the others at
-/// least distance / vmax.
-static pb_real_t next_lower_bound(const pb_planner_t *p, const pb_slot_t *sl, const pb_slot_t *nx)
-{
-    pb_real_t t = PB_R(0.0);
-    for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_real_t d = sl->q_deg[j] - p->plan_q_deg[j];
-        const pb_real_t dn = nx->q_deg[j] - sl->q_deg[j];
-        const pb_real_t sn = PB_FABS(dn);
-        pb_real_t lj;
-        if (sign_of(d) * sign_of(dn) > PB_R(0.0)) {
-            lj = sn / p->cfg.vmax_deg_s[j];
-        } else {
-            const pb_real_t capn = target_speed(p, j, nx->speed_deg_s);
-            const pb_real_t ue = pb_via_reach(&p->law[j], PB_R(0.0), sn, capn);
-            lj = pb_seg_min_time(&p->law[j], PB_R(0.0), ue, sn, capn, NULL);
-        }
-        if (lj > t) {
-            t = lj;
-        }
-    }
-    return (t > PB_R(0.0)) ? ticks_for(p, t) * p->dt_s : PB_R(0.0);
+    return pb_sync_ticks(p->cfg.rate_hz, dur_s);
 }
 
 /// What the R4 end-speed search solves over.
@@ -240,47 +214,59 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
     return found ? PB_FIT_OK : PB_FIT_TOO_SLOW;
 }
 
-/// Plans the segment ending on slot i (R1-R4) from plan_q/plan_v into
-/// p->out. Commits nothing on error.
-static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
-{
-    pb_slot_t *sl = slot_at(p, i);
-    const pb_slot_t *nx = have_next ? slot_at(p, i + 1u) : NULL;
-    pb_real_t s[PB_JOINTS], sg[PB_JOINTS], us[PB_JOINTS], ue[PB_JOINTS], cap[PB_JOINTS];
-    pb_seg_t seg[PB_JOINTS];
-    const pb_real_t t_next = (nx != NULL) ? next_lower_bound(p, sl, nx) : PB_R(0.0);
-    pb_real_t longest = PB_R(0.0);
+/// How much of the stream plan_slot sees after the segment's waypoint.
+enum {
+    SEE_REST = 0,     ///< nothing: the segment ends at rest (R5, the stop)
+    SEE_NEXT = 1,     ///< P_{k+1} only (a starved stream still open): V1-V4, no E/V5
+    SEE_AHEAD = 2     ///< P_{k+2}, or P_{k+1} and the end of the stream: E, V4', V4k, V5
+};
 
+/// Plans the segment ending on slot 0 (R1-R4, and sync.h's rules as far as
+/// `see` allows) from plan_q/plan_v into p->out. Commits nothing on error.
+static int plan_slot(pb_planner_t *p, int see)
+{
+    pb_sync_ctx_t c;
+    const uint32_t have = p->wp_n - p->nx;
+    c.law = p->law;
+    c.vmax_deg_s = p->cfg.vmax_deg_s;
+    c.dt_s = p->dt_s;
+    c.rate_hz = p->cfg.rate_hz;
+    c.known = (see == SEE_REST) ? 1u : (see == SEE_NEXT || have < 3u) ? 2u : 3u;
+    c.q[0] = p->plan_q_deg;
+    for (uint32_t i = 0u; i < c.known; i++) {
+        const pb_slot_t *sl = slot_at(p, i);
+        c.q[i + 1u] = sl->q_deg;
+        for (int j = 0; j < PB_JOINTS; j++) {
+            c.cap[i][j] = target_speed(p, j, sl->speed_deg_s);
+        }
+    }
+    pb_real_t s[PB_JOINTS], sg[PB_JOINTS], us[PB_JOINTS], ue[PB_JOINTS];
+    uint8_t pass[PB_JOINTS];
+    pb_seg_t seg[PB_JOINTS];
+    int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_real_t d = sl->q_deg[j] - p->plan_q_deg[j];
+        const pb_real_t d = c.q[1][j] - c.q[0][j];
         sg[j] = sign_of(d);
         s[j] = PB_FABS(d);
         us[j] = PB_FABS(p->plan_v_deg_s[j]);
-        cap[j] = target_speed(p, j, sl->speed_deg_s);
-        ue[j] = PB_R(0.0);
-        if (nx != NULL) {
-            const pb_real_t dn = nx->q_deg[j] - sl->q_deg[j];
-            if (sg[j] != PB_R(0.0) && sg[j] == sign_of(dn)) {
-                pb_via_in_t in;
-                in.u_prev_deg_s = us[j];
-                in.s_deg = s[j];
-                in.s_next_deg = PB_FABS(dn);
-                in.cap_deg_s = cap[j];
-                in.cap_next_deg_s = target_speed(p, j, nx->speed_deg_s);
-                in.t_next_s = t_next;
-                ue[j] = pb_via_speed(&p->law[j], &in);
-            }
-        }
-        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], cap[j], NULL);
+    }
+    pb_sync_vias(&c, 0, us, ue, pass); /* (R2) V1-V4 */
+    pb_real_t longest = PB_R(0.0);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], c.cap[0][j], NULL);
         if (t < PB_R(0.0)) {
             return PB_ERR_INTERNAL;
         }
         if (t > longest) {
             longest = t;
         }
+        any |= pass[j];
     }
 
     pb_real_t n = ticks_for(p, longest);
+    if (see == SEE_AHEAD && any && pb_sync_ahead(&c, us, ue, pass, &n) != PB_OK) {
+        return PB_ERR_INTERNAL;
+    }
     int ok = 0;
     int first = 0;
     for (int attempt = 0; attempt < PB_MAX_EXTEND && !ok; attempt++) {
@@ -298,10 +284,18 @@ static int plan_slot(pb_planner_t *p, uint32_t i, int have_next)
             const int j = (first + jj) % PB_JOINTS;
             if (s[j] <= PB_R(0.0)) {
                 pb_seg_hold(&seg[j]);
-            } else if (fit_joint(&p->law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]) !=
-                       PB_FIT_OK) {
+                continue;
+            }
+            pb_real_t uej = ue[j];
+            if (us[j] > PB_R(0.0) && uej > PB_R(0.0)) {
+                uej = pb_sync_no_dip(&p->law[j], us[j], uej, s[j], dur); /* (R4') */
+            }
+            if (fit_joint(&p->law[j], us[j], uej, s[j], dur, c.cap[0][j], &seg[j]) !=
+                PB_FIT_OK) {
                 ok = 0;
                 first = j;
+            } else {
+                pb_sync_stretch(&p->law[j], &seg[j], s[j], dur, c.cap[0][j]); /* (R6) */
             }
         }
         if (!ok) {
@@ -337,10 +331,13 @@ static void reconcile(pb_planner_t *p)
     if (started != p->nx) { /* the tick started segment nx: started == nx + 1 */
         const int normal = pb_ho_has(h, PB_HO_NORMAL, p->nx) &&
                            h->run_buf == h->var_buf[PB_HO_NORMAL];
+        const int next = !normal && pb_ho_has(h, PB_HO_NEXT, p->nx) &&
+                         h->run_buf == h->var_buf[PB_HO_NEXT];
         const pb_slot_t *sl = slot_at(p, 0u);
         for (int j = 0; j < PB_JOINTS; j++) {
             p->plan_q_deg[j] = sl->q_deg[j];
-            p->plan_v_deg_s[j] = normal ? p->norm_v_deg_s[j] : PB_R(0.0);
+            p->plan_v_deg_s[j] =
+                normal ? p->norm_v_deg_s[j] : (next ? p->next_v_deg_s[j] : PB_R(0.0));
         }
         p->nx = started;
     }
@@ -368,6 +365,8 @@ static void prepare(pb_planner_t *p, int v)
         b->q_end_deg[j] = sl->q_deg[j];
         if (v == PB_HO_NORMAL) {
             p->norm_v_deg_s[j] = p->out.v_end_deg_s[j];
+        } else if (v == PB_HO_NEXT) {
+            p->next_v_deg_s[j] = p->out.v_end_deg_s[j];
         }
     }
     b->n_ticks = p->out.n_ticks;
@@ -384,7 +383,7 @@ static int plan_rest(pb_planner_t *p)
     if (p->wp_n == p->nx || pb_ho_has(h, PB_HO_REST, p->nx)) {
         return p->wp_n == p->nx ? PB_OK : (int)h->var_rc[PB_HO_REST];
     }
-    const int rc = plan_slot(p, 0u, 0);
+    const int rc = plan_slot(p, SEE_REST);
     if (rc == PB_OK) {
         prepare(p, PB_HO_REST);
     } else {
@@ -393,16 +392,19 @@ static int plan_rest(pb_planner_t *p)
     return rc;
 }
 
-/// The next segment's variants (T2). When the waypoint after it is known,
-/// the lookahead variant is the one the tick will take, so it alone is
-/// planned: one plan per segment while the stream keeps ahead. The to-rest
-/// variant (R5) is planned while the waypoint after it is not yet known (a
-/// starved tick only selects it), and when the lookahead plan fails, so
-/// that the tick still has a segment to start. The last segment of an ended
-/// stream is the to-rest plan itself. The lookahead plan's failure is
-/// returned and not published: the caller decides (pb_push and
-/// pb_end_stream refuse, pb_service publishes it).
-static int plan_next(pb_planner_t *p)
+/// The next segment's variants (T2). When P_{k+2} is known (or P_{k+1} and
+/// the end of the stream), the lookahead variant is the one the tick will
+/// take, so it alone is planned: one plan per segment while the stream
+/// keeps ahead. With only P_{k+1} known, pb_push waits for P_{k+2}, and
+/// pb_service (the segment may be due before it comes) plans the variant
+/// that sees P_{k+1} only (sync.h: V1-V4, no E or V5). The to-rest variant
+/// (R5) is planned while the waypoint after it is not yet known (a starved
+/// tick only selects it), and when the other plan fails, so that the tick
+/// still has a segment to start. The last segment of an ended stream is
+/// the to-rest plan itself. A failure of the lookahead plans is returned
+/// and not published: the caller decides (pb_push and pb_end_stream
+/// refuse, pb_service publishes it).
+static int plan_next(pb_planner_t *p, int may_wait)
 {
     pb_handoff_t *h = &p->ho;
     /* After a quick stop nothing is planned again (until pb_init); a stop
@@ -413,14 +415,24 @@ static int plan_next(pb_planner_t *p)
     if (pb_ho_has(h, PB_HO_NORMAL, p->nx)) {
         return (int)h->var_rc[PB_HO_NORMAL]; /* a failure stays (pb_service) */
     }
-    if (p->wp_n - p->nx > 1u) {
-        const int rc = plan_slot(p, 0u, 1);
+    const uint32_t have = p->wp_n - p->nx;
+    const int ahead = have > 2u || (have == 2u && p->ended);
+    /* pb_push waits for P_{k+2} only while the to-rest variant stands in:
+     * if that failed, nothing could start the segment, so plan now. */
+    const int wait = may_wait && pb_ho_has(h, PB_HO_REST, p->nx) &&
+                     h->var_rc[PB_HO_REST] == PB_OK;
+    if (ahead || (have == 2u && !wait && !pb_ho_has(h, PB_HO_NEXT, p->nx))) {
+        const int v = ahead ? PB_HO_NORMAL : PB_HO_NEXT;
+        const int rc = plan_slot(p, ahead ? SEE_AHEAD : SEE_NEXT);
         if (rc == PB_OK) {
-            prepare(p, PB_HO_NORMAL);
+            prepare(p, v);
             return PB_OK;
         }
         (void)plan_rest(p); /* its own failure, if any, is published for the tick */
         return rc;
+    }
+    if (have == 2u && pb_ho_has(h, PB_HO_NEXT, p->nx)) {
+        return (int)h->var_rc[PB_HO_NEXT];
     }
     const int rr = plan_rest(p);
     if (p->ended && rr == PB_OK) {
@@ -459,7 +471,7 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
     sl->speed_deg_s = wp->speed_deg_s;
     sl->tag = wp->tag;
     p->wp_n++;
-    const int rc = plan_next(p);
+    const int rc = plan_next(p, 1);
     if (rc != PB_OK) {
         p->wp_n--; /* plan_slot commits nothing on error */
         return rc;
@@ -480,7 +492,7 @@ int pb_end_stream(pb_planner_t *p)
      * changes nothing, like a refused push: the stream stays open. */
     reconcile(p);
     p->ended = 1u;
-    const int rc = plan_next(p);
+    const int rc = plan_next(p, 0);
     if (rc != PB_OK) {
         p->ended = 0u;
     }
@@ -496,11 +508,12 @@ int pb_service(pb_planner_t *p)
     if (p->qs_want) {
         return post_brakes(p);
     }
-    const int rc = plan_next(p);
+    const int rc = plan_next(p, 0);
     if (rc != PB_OK) {
         /* A lookahead plan no push can be refused for any more: the tick
          * returns it when the segment is due. */
-        pb_ho_publish(&p->ho, PB_HO_NORMAL, p->nx, rc);
+        pb_ho_publish(&p->ho, (p->wp_n - p->nx > 2u || p->ended) ? PB_HO_NORMAL : PB_HO_NEXT,
+                      p->nx, rc);
     }
     return rc;
 }

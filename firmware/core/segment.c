@@ -664,6 +664,8 @@ void pb_seg_pack(const pb_seg_t *seg, pb_seg_pack_t *pk)
     pk->c_deg_s = seg->c_deg_s;
     pk->ue_deg_s = seg->ue_deg_s;
     pk->ta_s = seg->ta_s;
+    pk->t1_s = seg->t1_s;
+    pk->t2_s = seg->t2_s;
 }
 
 void pb_seg_unpack(const pb_trans_law_t *law, const pb_seg_pack_t *pk, pb_real_t sign,
@@ -671,8 +673,9 @@ void pb_seg_unpack(const pb_trans_law_t *law, const pb_seg_pack_t *pk, pb_real_t
 {
     /* The operations of finish_c() and finish_split() (segment.h). */
     const pb_real_t us = pk->us_deg_s, c = pk->c_deg_s, ue = pk->ue_deg_s;
-    const pb_real_t t1 = pb_trans_time(law, c - us);
-    const pb_real_t t2 = pb_trans_time(law, c - ue);
+    const pb_real_t t1 = pk->t1_s;
+    const pb_real_t t2 = pk->t2_s;
+    (void)law; /* t1, t2 kept: R6 (sync.h) may have stretched them */
     const pb_real_t tc = (c == ue) ? maxr(dur_s - t1, PB_R(0.0)) - pk->ta_s : dur_s - t1 - t2;
     finish(seg, us, c, ue, pk->ta_s, t1, tc, t2);
     seg->sign = sign;

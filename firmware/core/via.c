@@ -57,14 +57,14 @@ static pb_real_t v4_excess(const void *ctx, pb_real_t u)
 {
     const via_ctx_t *x = (const via_ctx_t *)ctx;
     const pb_via_in_t *in = x->in;
-    return pb_seg_fast_excess(x->law, u, in->cap_next_deg_s, in->s_next_deg, in->t_next_s);
+    return pb_seg_fast_excess(x->law, u, in->ue_next_deg_s, in->s_next_deg, in->t_next_s);
 }
 
-/// Where v4_excess jumps (pb_seg_excess_jumps, the other end at capn).
+/// Where v4_excess jumps (pb_seg_excess_jumps, the other end at ue_next).
 static int v4_jumps(const void *ctx, pb_real_t *out)
 {
     const via_ctx_t *x = (const via_ctx_t *)ctx;
-    return pb_seg_excess_jumps(x->law, x->in->cap_next_deg_s, x->in->t_next_s, out);
+    return pb_seg_excess_jumps(x->law, x->in->ue_next_deg_s, x->in->t_next_s, out);
 }
 
 static int v4_holds(const void *ctx, pb_real_t u) { return !(v4_excess(ctx, u) > PB_R(0.0)); }

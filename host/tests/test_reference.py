@@ -255,14 +255,19 @@ def test_vector_tick_count(case):
 
 
 def test_paper_benchmark_segments():
-    """docs/algorithm.md sec. 5: 0.779 + 3 x 1.055 + 2 x 0.778 + 2 x 1.055 s,
-    and joints 2-4 pass P_1 at 9.85 deg/s (V4)."""
+    """docs/algorithm.md sec. 5: 0.779 + 3 x 1.055 + 2 x 0.778 + 2 x 1.055 s.
+    At P_1 joints 2 and 4 pass at their full 10 deg/s (V4' checks M_2
+    against its estimated duration and their own estimated speeds at P_2,
+    where V4 held them to 9.85 for leaving M_2 at 10 deg/s in its lower
+    bound), and joint 3 keeps V4's 9.85 deg/s (V4k: V4' would lower it to
+    9.10 and make M_1 781 ticks long)."""
     case = next(c for c in VECTOR_CASES if c["name"] == "paper_formula2")
     traj = run_reference(case)
     assert traj.segment_ticks.tolist() == [779, 1055, 1055, 1055, 778, 778, 1055, 1055]
-    v1 = traj.v[traj.waypoint_ticks[1]]
+    v1 = np.abs(traj.v[traj.waypoint_ticks[1]])
     assert v1[0] == 0.0
-    assert np.all(np.abs(np.abs(v1[1:]) - 9.85) < 0.005), v1
+    assert abs(v1[1] - 10.0) < 1e-9 and abs(v1[3] - 10.0) < 1e-9, v1
+    assert abs(v1[2] - 9.85) < 0.005, v1
 
 
 # ---------------------------------------------------------------------------

@@ -4,13 +4,15 @@
 /// pb_tick), issue 13.
 ///
 /// What crosses it:
-///  - prepared segments: up to two variants of the NEXT segment (the one
+///  - prepared segments: up to three variants of the NEXT segment (the one
 ///    after the running one), each fully prepared (piece.h: the profile
 ///    unpacked, the first piece built), so the tick that starts it only
-///    selects a buffer. PB_HO_NORMAL is the segment planned with its
-///    lookahead (R1), PB_HO_REST the same segment planned to end at rest
-///    (R5, and the controlled stop). Three buffers: the running segment and
-///    the two variants of the next one;
+///    selects a buffer. PB_HO_NORMAL is the segment planned with its full
+///    lookahead (R1: P_{k+2} known, or the end of the stream), PB_HO_NEXT
+///    the same segment planned seeing only P_{k+1} (a stream still open
+///    that has not sent P_{k+2} yet, sync.h), PB_HO_REST planned to end at
+///    rest (R5, and the controlled stop). Four buffers: the running segment
+///    and the three variants of the next one;
 ///  - commands (stop, quick stop) as request counters the producer bumps and
 ///    the consumer acknowledges at a tick boundary;
 ///  - counters the consumer publishes (segments started, finished).
@@ -47,7 +49,7 @@
 /// compiler reloads them in a loop; the barrier orders them against the
 /// non-volatile buffers.
 ///
-/// Memory: 3 prepared buffers (pb_prep_t) and a handful of words; no heap.
+/// Memory: 4 prepared buffers (pb_prep_t) and a handful of words; no heap.
 /// Work: every function here is O(1).
 #ifndef PARABLEND_HANDOFF_H
 #define PARABLEND_HANDOFF_H
@@ -67,11 +69,11 @@ void pb_port_barrier(void);
 #endif
 #endif
 
-/// Variants of the next segment.
-enum { PB_HO_NORMAL = 0, PB_HO_REST = 1, PB_HO_VARIANTS = 2 };
+/// Variants of the next segment, in the order the tick prefers them.
+enum { PB_HO_NORMAL = 0, PB_HO_NEXT = 1, PB_HO_REST = 2, PB_HO_VARIANTS = 3 };
 
-/// Buffers: the running segment and the two variants of the next one.
-#define PB_HO_BUFS 3u
+/// Buffers: the running segment and the three variants of the next one.
+#define PB_HO_BUFS 4u
 
 /// A segment ready to run: every joint's pieces from its start, where it
 /// ends (the waypoint, R3) and how long it takes.
@@ -108,8 +110,9 @@ void pb_ho_init(pb_handoff_t *h);
 /* Producer (planning context). */
 
 /// The buffer to prepare variant v of the next segment in (the segment whose
-/// index is `started`, H3): of the two buffers that are not run_buf, the
-/// first for PB_HO_REST, the second for PB_HO_NORMAL. Unpublishes v first.
+/// index is `started`, H3): of the three buffers that are not run_buf, the
+/// first for PB_HO_REST, the second for PB_HO_NEXT, the third for
+/// PB_HO_NORMAL. Unpublishes v first.
 pb_prep_t *pb_ho_claim(pb_handoff_t *h, int v);
 
 /// Publishes variant v of segment `seg` (H2), or its failure rc < 0 (the
@@ -128,8 +131,8 @@ void pb_ho_post(volatile uint32_t *req);
 
 /* Consumer (tick context). */
 
-/// The variant to start segment `seg` with, PB_HO_NORMAL before PB_HO_REST
-/// (only PB_HO_REST if rest_only): its index, or -1 when neither is
+/// The variant to start segment `seg` with, PB_HO_NORMAL before PB_HO_NEXT
+/// before PB_HO_REST (only PB_HO_REST if rest_only): its index, or -1 when neither is
 /// published. A published failure is returned as that variant's index
 /// with *rc set; *rc is PB_OK otherwise.
 int pb_ho_pick(const pb_handoff_t *h, uint32_t seg, int rest_only, int *rc);

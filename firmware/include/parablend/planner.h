@@ -158,6 +158,7 @@ typedef struct pb_planner {
     pb_real_t plan_q_deg[PB_JOINTS];  ///< where segment nx starts
     pb_real_t plan_v_deg_s[PB_JOINTS]; ///< signed speed it starts with
     pb_real_t norm_v_deg_s[PB_JOINTS]; ///< end speed of nx's lookahead variant
+    pb_real_t next_v_deg_s[PB_JOINTS]; ///< end speed of nx's variant that saw P_{k+1} only
     pb_plan_out_t out;                ///< the last segment planned (plan_slot)
     pb_brake_t brake[PB_JOINTS];      ///< quick stop: each joint's brake (posted, then frozen)
     uint8_t stop_wait;                ///< a stop posted, its answer not yet seen

@@ -34,19 +34,21 @@ typedef struct {
     pb_real_t ta_s, t1_s, tc_s, t2_s; ///< piece durations (see the picture)
 } pb_seg_t;
 
-/// What a ring slot keeps of a refit profile (pb_seg_fit) of a known
-/// duration: the three speeds and ta. The piece durations follow from them
-/// by the rules that built the profile, so pb_seg_unpack() gives back the
-/// very same numbers (the same operations on the same inputs):
-///   t1 = Tt(c - us), t2 = Tt(c - ue),
-///   c == ue (split profiles, and c profiles with c == ue, where ta = 0):
-///        tc = max(max(dur - t1, 0) - ta, 0)
+/// What the planner keeps of a refit profile (pb_seg_fit, then R6 of
+/// sync.h, which may stretch the transitions) of a known duration until it
+/// prepares its pieces: the three speeds, ta and the two transitions'
+/// durations. tc follows from them by the rules that built the profile, so
+/// pb_seg_unpack() gives back the very same numbers (the same operations
+/// on the same inputs):
+///   c == ue (split profiles, stretched or not, and c profiles with
+///        c == ue, where ta = 0): tc = max(max(dur - t1, 0) - ta, 0)
 ///   else tc = max(dur - t1 - t2, 0)
 /// The sign is the segment's direction (the planner knows it from the
-/// waypoints). 16 bytes a joint in float, where the full profile and the
-/// per-tick data (piece.h) are kept only for the running segment.
+/// waypoints). 24 bytes a joint in float, kept for one segment only (the
+/// one just planned, planner.h pb_plan_out_t).
 typedef struct {
     pb_real_t us_deg_s, c_deg_s, ue_deg_s, ta_s;
+    pb_real_t t1_s, t2_s;  ///< Tt(c - us), Tt(c - ue), or longer (R6)
 } pb_seg_pack_t;
 
 /// Result of pb_seg_fit().
@@ -99,7 +101,8 @@ void pb_seg_hold(pb_seg_t *seg);
 /// planner's ticks use piece.h, the same closed form prepared per piece.)
 pb_kin_t pb_seg_eval(const pb_seg_t *seg, pb_real_t ratio, pb_real_t t_s);
 
-/// Keeps the speeds and ta of a profile made by pb_seg_fit() or pb_seg_hold().
+/// Keeps the speeds, ta, t1 and t2 of a profile made by pb_seg_fit() (and
+/// pb_sync_stretch()) or pb_seg_hold().
 void pb_seg_pack(const pb_seg_t *seg, pb_seg_pack_t *pk);
 
 /// The profile pb_seg_pack() kept, for a segment of dur_s (the duration it

@@ -16,7 +16,9 @@
 ///  (V3) u can be reached inside M_k from the speed at P_{k-1};
 ///  (V4) if another joint makes M_{k+1} last at least t_next (it starts M_{k+1}
 ///       from rest), then from u the joint can still cover M_{k+1} in t_next
-///       and leave it at its target speed, without having to dip below zero:
+///       and leave it at ue_next (its target speed; V4' of sync.h: its own
+///       estimated speed at P_{k+1}, with t_next the estimated duration),
+///       without having to dip below zero:
 ///       this is what lets a joint that must run at full speed through
 ///       M_{k+1} and M_{k+2} arrive there at a speed it can carry.
 /// (V4) is dropped when even u = 0 fails it.
@@ -32,6 +34,8 @@ typedef struct {
     pb_real_t cap_deg_s;      ///< target speed of M_k for this joint (<= vmax)
     pb_real_t cap_next_deg_s; ///< target speed of M_{k+1} for this joint (<= vmax)
     pb_real_t t_next_s;       ///< lower bound of M_{k+1}'s duration (0: none known)
+    pb_real_t ue_next_deg_s;  ///< speed V4 leaves M_{k+1} at: cap_next_deg_s (V4), or the
+                              ///< joint's estimated speed at P_{k+1} (V4', sync.h)
 } pb_via_in_t;
 
 /// The passing speed at P_k (>= 0) for a joint whose M_k and M_{k+1} have

@@ -106,7 +106,7 @@ def _fit_joint(law, us, ue, s, dur, cap, solve_bias=0.0):
     return kept
 
 
-def plan_segments(q, caps, cfg, laws, solve_bias=0.0, sync=False):
+def plan_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True):
     """Plans every segment of the K x N waypoint array ``q`` (sec. 4).
 
     ``caps`` is K x N (:func:`targets`, or :class:`RowTargets`). Returns a list of K-1
@@ -197,7 +197,7 @@ def _no_dip_ahead(laws, cfg, q, caps, k, us, ue, n, ue2, T2, pass_mask):
             ue[j] = x
 
 
-def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=False):
+def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True):
     """Yields the :class:`SegmentPlan` of each segment in order, planning
     one segment per step: a caller that evaluates and drops each one keeps
     only the waypoints in memory (``parablend plan`` on a long file).

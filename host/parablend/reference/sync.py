@@ -10,6 +10,8 @@ sec. 2); it grows with either speed, so "the largest x with
 ``d_m(., x, T) <= s``" is one boundary, found here by bisection (the C core
 may find it in closed form).
 """
+import math
+
 from .bisect import keep_lo
 from .constants import EPS, S_STEPS
 from .profile import Profile
@@ -35,18 +37,21 @@ def no_dip_speed(law, w, x, s, T):
 
 def _stretched_hump(law, prof, s, T, cap):
     """R6, a hump: no cruise, both transitions at one mean acceleration
-    ``a = (2c - us - ue)/T``; ``c`` is the larger root of
-    ``T c^2 - 2 s c + s (us + ue) - T (us^2 + ue^2)/2 = 0``. Kept only if
-    ``c <= cap`` and each transition lasts at least its ``Tt``."""
+    ``a = (2c - us - ue)/T``. With ``v = s/T``, covering ``s`` means
+    ``2 (c - v)^2 = (v - us)^2 + (v - ue)^2`` (the larger root of
+    ``T c^2 - 2 s c + s (us + ue) - T (us^2 + ue^2)/2 = 0``, written without
+    its cancellation), ``t1 = T (c - us)/(2c - us - ue)``, ``t2 = T - t1``
+    alike. Kept only if ``c <= cap`` and each transition lasts at least
+    its ``Tt``."""
     us, ue = prof.us, prof.ue
-    disc = s * s - T * s * (us + ue) + T * T * (us * us + ue * ue) / 2.0
-    if disc < 0.0:
+    v = s / T
+    du, dv = v - us, v - ue
+    p = math.sqrt((du * du + dv * dv) / 2.0)
+    den = 2.0 * p + du + dv
+    if den <= 0.0:
         return prof
-    c = (s + disc ** 0.5) / T
-    a = (2.0 * c - us - ue) / T
-    if a <= 0.0:
-        return prof
-    t1, t2 = (c - us) / a, (c - ue) / a
+    c = v + p
+    t1, t2 = T * (p + du) / den, T * (p + dv) / den
     if c > cap or t1 < trans_time(law, c - us) or t2 < trans_time(law, c - ue):
         return prof
     return Profile(prof.sign, us, c, ue, 0.0, t1, 0.0, t2)
@@ -56,12 +61,18 @@ def stretch(law, prof, s, T, cap):
     """R6: the fitted profile ``prof`` (sign +1) of a joint covering ``s``
     in ``T``, with its transitions as long as the segment allows.
 
-    * blend or split (``m <= c <= M`` and ``d_m <= s <= d_M``): one
-      transition ``us -> ue`` of ``t1 = T - rest``,
+    * blend or split (``m <= c <= M``, ``d_m <= s <= d_M`` and a target
+      that does not bind, ``cap >= M``): one transition ``us -> ue`` of
+      ``t1 = T - rest``,
       ``rest = 2 |s - T (us + ue)/2| / (M - m)``, cruising at ``us`` before
       it when ``(s > T (us + ue)/2) == (us > ue)``, else at ``ue`` after it;
     * hump (``c > M``): :func:`_stretched_hump`;
     * anything else (a dip, equal end speeds): ``prof`` unchanged.
+
+    A blend or split under a target below ``M`` (a joint entering above
+    the segment's speed, which it slows to and cruises at: the paper's
+    Fig. 5) is left as it is: stretching it would keep the joint above its
+    target longer.
     """
     us, ue = prof.us, prof.ue
     m, M = min(us, ue), max(us, ue)
@@ -73,10 +84,11 @@ def stretch(law, prof, s, T, cap):
     dm = m * T + tt * (M - m) / 2.0
     dM = M * T - tt * (M - m) / 2.0
     tol = EPS * (1.0 + s)
-    if prof.c < m * (1 - 1e-9) - 1e-12 or not (dm - tol <= s <= dM + tol):
+    if prof.c < m * (1 - 1e-9) - 1e-12 or not (dm - tol <= s <= dM + tol) or cap < M:
         return prof
     mid = T * (us + ue) / 2.0
     rest = min(max(2.0 * abs(s - mid) / (M - m), 0.0), T - tt)
+    t1 = max(T - rest, tt)        # never shorter than Tt, also after rounding
     at_us = (s > mid) == (us > ue)
     ta, tc = (rest, 0.0) if at_us else (0.0, rest)
-    return Profile(prof.sign, us, ue, ue, ta, T - rest, tc, 0.0)
+    return Profile(prof.sign, us, ue, ue, ta, t1, tc, 0.0)

@@ -1,0 +1,257 @@
+/// Via speeds and profiles chosen once the common duration is known: the
+/// rules E, V4', V4k, V5, R4' and R6 of sync.h (issue 10 part 1).
+#include "parablend/sync.h"
+#include "parablend/via.h"
+#include "parablend/bisect.h"
+
+/// pb_planner.h's error code for a search that gave up (PB_ERR_INTERNAL).
+#define SYNC_ERR_INTERNAL (-6)
+
+static pb_real_t sign_of(pb_real_t x)
+{
+    return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
+}
+
+static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
+static pb_real_t maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
+
+pb_real_t pb_sync_ticks(uint32_t rate_hz, pb_real_t dur_s)
+{
+    const pb_real_t x = dur_s * (pb_real_t)rate_hz;
+    const pb_real_t n = PB_CEIL(x - PB_R(1e-9) - x * PB_TICK_REL);
+    return n < PB_R(1.0) ? PB_R(1.0) : n;
+}
+
+/// Signed move of joint j over M_{k+lvl} (q[lvl] -> q[lvl + 1]).
+static pb_real_t move_of(const pb_sync_ctx_t *c, int lvl, int j)
+{
+    return c->q[lvl + 1][j] - c->q[lvl][j];
+}
+
+/// Lower bound of M_{k+lvl+1}'s duration for V4 (sec. 3): joints that start
+/// it from rest need their own shortest time, the others distance / vmax.
+static pb_real_t next_lower_bound(const pb_sync_ctx_t *c, int lvl)
+{
+    pb_real_t t = PB_R(0.0);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t dn = move_of(c, lvl + 1, j);
+        const pb_real_t sn = PB_FABS(dn);
+        pb_real_t lj;
+        if (sign_of(move_of(c, lvl, j)) * sign_of(dn) > PB_R(0.0)) {
+            lj = sn / c->vmax_deg_s[j];
+        } else {
+            const pb_real_t capn = c->cap[lvl + 1][j];
+            const pb_real_t ue = pb_via_reach(&c->law[j], PB_R(0.0), sn, capn);
+            lj = pb_seg_min_time(&c->law[j], PB_R(0.0), ue, sn, capn, NULL);
+        }
+        t = maxr(t, lj);
+    }
+    return (t > PB_R(0.0)) ? pb_sync_ticks(c->rate_hz, t) * c->dt_s : PB_R(0.0);
+}
+
+/// The via rule (via.h) for joint j at P_{k+lvl}: V4 against t_next,
+/// leaving M_{k+lvl+1} at ue_next (0 t_next: V1-V3 only).
+static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
+                         pb_real_t t_next, pb_real_t ue_next)
+{
+    pb_via_in_t in;
+    in.u_prev_deg_s = u_prev;
+    in.s_deg = PB_FABS(move_of(c, lvl, j));
+    in.s_next_deg = PB_FABS(move_of(c, lvl + 1, j));
+    in.cap_deg_s = c->cap[lvl][j];
+    in.cap_next_deg_s = c->cap[lvl + 1][j];
+    in.t_next_s = t_next;
+    in.ue_next_deg_s = ue_next;
+    return pb_via_speed(&c->law[j], &in);
+}
+
+void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
+                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS])
+{
+    int any = 0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        ue[j] = PB_R(0.0);
+        pass[j] = 0u;
+        if ((uint32_t)lvl + 2u <= c->known) {
+            const pb_real_t sg = sign_of(move_of(c, lvl, j));
+            pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == sign_of(move_of(c, lvl + 1, j)));
+            any |= pass[j];
+        }
+    }
+    if (!any) {
+        return;
+    }
+    const pb_real_t t_next = next_lower_bound(c, lvl);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        if (pass[j]) {
+            ue[j] = via_one(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+        }
+    }
+}
+
+/// (R3) ticks of M_{k+lvl} with speeds us -> ue, and each joint's Tmin;
+/// *longest the largest Tmin. PB_OK or SYNC_ERR_INTERNAL.
+static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
+                     const pb_real_t ue[PB_JOINTS], pb_real_t tm[PB_JOINTS], pb_real_t *n,
+                     pb_real_t *longest)
+{
+    pb_real_t t = PB_R(0.0);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
+                                c->cap[lvl][j], NULL);
+        if (tm[j] < PB_R(0.0)) {
+            return SYNC_ERR_INTERNAL;
+        }
+        t = maxr(t, tm[j]);
+    }
+    *n = pb_sync_ticks(c->rate_hz, t);
+    *longest = t;
+    return 0;
+}
+
+int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
+                  const uint8_t pass[PB_JOINTS], pb_real_t *n_ticks)
+{
+    pb_real_t u0[PB_JOINTS], ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS], n2, t2max, n, tmax;
+    uint8_t pass2[PB_JOINTS];
+    /* (E) V1-V3 at P_k, today's via speeds at P_{k+1} from there, M_{k+1}'s ticks. */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        u0[j] = pass[j] ? via_one(c, 0, j, us[j], PB_R(0.0), PB_R(0.0)) : PB_R(0.0);
+    }
+    pb_sync_vias(c, 1, u0, ue2, pass2);
+    if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
+        return SYNC_ERR_INTERNAL;
+    }
+    const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
+    /* (V4') V4 against T2, leaving M_{k+1} at the joint's own estimated speed. */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        uv[j] = pass[j] ? via_one(c, 0, j, us[j], T2, ue2[j]) : PB_R(0.0);
+    }
+    if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+        return SYNC_ERR_INTERNAL;
+    }
+    /* (V4k) M_k keeps the duration today's via speeds give it. */
+    const pb_real_t n_t = *n_ticks;
+    if (n > n_t) {
+        const pb_real_t t_keep = n_t * c->dt_s * (PB_R(1.0) + PB_EPS);
+        for (int j = 0; j < PB_JOINTS; j++) {
+            if (pass[j] && tm[j] > t_keep) {
+                uv[j] = maxr(uv[j], ue[j]);
+            }
+        }
+        if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+            return SYNC_ERR_INTERNAL;
+        }
+    }
+    /* (V5) no dip ahead, towards the estimated speed at P_{k+1}. */
+    const pb_real_t t_n = n * c->dt_s * (PB_R(1.0) + PB_EPS);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        if (!pass[j] || !(ue2[j] > PB_R(0.0))) {
+            continue;
+        }
+        const pb_trans_law_t *law = &c->law[j];
+        pb_real_t x = pb_sync_no_dip(law, ue2[j], uv[j], PB_FABS(move_of(c, 1, j)), T2);
+        if (!(x < uv[j])) {
+            continue;
+        }
+        const pb_real_t s = PB_FABS(move_of(c, 0, j));
+        x = pb_via_reach(law, us[j], s, x);
+        const pb_real_t t = pb_seg_min_time(law, us[j], x, s, c->cap[0][j], NULL);
+        if (t >= PB_R(0.0) && t <= t_n) {
+            uv[j] = x;
+        }
+    }
+    for (int j = 0; j < PB_JOINTS; j++) {
+        ue[j] = uv[j];
+    }
+    *n_ticks = n;
+    return 0;
+}
+
+pb_real_t pb_sync_d_min(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t dur_s)
+{
+    const pb_real_t m = minr(w, x), M = maxr(w, x);
+    return m * dur_s + PB_R(0.5) * pb_trans_time(law, M - m) * (M - m);
+}
+
+/// What the no-dip bisection searches over.
+typedef struct {
+    const pb_trans_law_t *law;
+    pb_real_t w, s_tol, dur;
+} nodip_ctx_t;
+
+static int no_dip_holds(const void *ctx, pb_real_t x)
+{
+    const nodip_ctx_t *n = (const nodip_ctx_t *)ctx;
+    return pb_sync_d_min(n->law, n->w, x, n->dur) <= n->s_tol;
+}
+
+pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t s_deg,
+                         pb_real_t dur_s)
+{
+    const nodip_ctx_t n = {law, w, s_deg + PB_EPS * (PB_R(1.0) + s_deg), dur_s};
+    if (no_dip_holds(&n, x) || !no_dip_holds(&n, PB_R(0.0))) {
+        return x;
+    }
+    return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
+}
+
+/// R6 for a hump (c > M): no cruise, both transitions at one mean
+/// acceleration a = (2c - us - ue)/T. With v = s/T, covering s means
+/// 2 (c - v)^2 = (v - us)^2 + (v - ue)^2 (the larger root of sync.h's
+/// quadratic without its cancellation, which in float loses c entirely
+/// for a hump of a few 1e-3 deg/s), t1 = T (c - us)/(2c - us - ue).
+static void stretch_hump(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t s, pb_real_t T,
+                         pb_real_t cap)
+{
+    const pb_real_t us = seg->us_deg_s, ue = seg->ue_deg_s;
+    const pb_real_t v = s / T, du = v - us, dv = v - ue;
+    const pb_real_t p = PB_SQRT(PB_R(0.5) * (du * du + dv * dv));
+    const pb_real_t den = PB_R(2.0) * p + du + dv;
+    if (!(den > PB_R(0.0))) {
+        return;
+    }
+    const pb_real_t c = v + p;
+    const pb_real_t t1 = T * (p + du) / den, t2 = T * (p + dv) / den;
+    if (c > cap || t1 < pb_trans_time(law, c - us) || t2 < pb_trans_time(law, c - ue)) {
+        return;
+    }
+    seg->c_deg_s = c;
+    seg->ta_s = PB_R(0.0);
+    seg->t1_s = t1;
+    seg->tc_s = PB_R(0.0);
+    seg->t2_s = t2;
+}
+
+void pb_sync_stretch(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t s_deg, pb_real_t dur_s,
+                     pb_real_t cap_deg_s)
+{
+    const pb_real_t us = seg->us_deg_s, ue = seg->ue_deg_s, c = seg->c_deg_s;
+    const pb_real_t m = minr(us, ue), M = maxr(us, ue);
+    if (!(M - m > PB_R(0.0))) {
+        return;
+    }
+    if (c > M * (PB_R(1.0) + PB_R(1e-9)) + PB_R(1e-12)) {
+        stretch_hump(law, seg, s_deg, dur_s, cap_deg_s);
+        return;
+    }
+    const pb_real_t tt = pb_trans_time(law, M - m);
+    const pb_real_t dm = m * dur_s + PB_R(0.5) * tt * (M - m);
+    const pb_real_t dM = M * dur_s - PB_R(0.5) * tt * (M - m);
+    const pb_real_t tol = PB_EPS * (PB_R(1.0) + s_deg);
+    /* A target below M binds (the joint slows to it and cruises there, the
+     * paper's Fig. 5): stretching would keep it above the target longer. */
+    if (c < m * (PB_R(1.0) - PB_R(1e-9)) - PB_R(1e-12) || !(dm - tol <= s_deg && s_deg <= dM + tol) ||
+        cap_deg_s < M) {
+        return;
+    }
+    const pb_real_t mid = PB_R(0.5) * dur_s * (us + ue);
+    const pb_real_t rest =
+        minr(maxr(PB_R(2.0) * PB_FABS(s_deg - mid) / (M - m), PB_R(0.0)), dur_s - tt);
+    const int at_us = (s_deg > mid) == (us > ue);
+    seg->c_deg_s = ue;
+    seg->ta_s = at_us ? rest : PB_R(0.0);
+    seg->t1_s = maxr(dur_s - rest, tt); /* never shorter than Tt, also after rounding */
+    seg->tc_s = at_us ? PB_R(0.0) : rest;
+    seg->t2_s = PB_R(0.0);
+}
