@@ -7,17 +7,22 @@
 ///
 /// Rules the planner implements (docs/algorithm.md has the derivations):
 ///  (R1) Segment k runs from waypoint k-1 to waypoint k and is planned with
-///       its lookahead once waypoint k+1 is known, or the stream has ended,
-///       and it is the next segment (T2): the triple
+///       its lookahead once waypoints k+1 and k+2 are known, or the stream
+///       has ended, and it is the next segment (T2): the triple
 ///       (M_{k-1}, M_k, M_{k+1}) of section 3.3, with virtual zero segments
-///       before the first and after the last waypoint.
-///  (R2) Each joint's speed at waypoint k follows the via rule of via.h.
+///       before the first and after the last waypoint, and M_{k+1}'s
+///       duration estimated from M_{k+2} (sync.h E).
+///  (R2) Each joint's speed at waypoint k follows the via rule of via.h,
+///       with V4 replaced by V4' and V4k and followed by V5 when the
+///       lookahead is complete (sync.h: no dip ahead).
 ///  (R3) Synchronisation (section 4.1): the segment lasts the longest of the
 ///       joints' shortest times, rounded UP to whole ticks:
 ///           n_k = max(1, ceil(T_k * rate - 1e-9))
 ///       so every waypoint is reached by all joints on the same tick, and the
 ///       setpoint of that tick is the waypoint itself.
-///  (R4) Every joint is refit to exactly n_k ticks (segment.h); a joint that
+///  (R4) Every joint is refit to exactly n_k ticks (segment.h), first with
+///       the end speed that needs no dip (sync.h R4'), then its transitions
+///       stretched over the spare time (sync.h R6); a joint that
 ///       would still arrive too fast lowers its speed at waypoint k (the
 ///       largest speed that fits, as the bisection of docs/algorithm.md
 ///       defines it, found in closed form); if none fits the segment
@@ -39,14 +44,17 @@
 ///       polynomial piece per joint (preparing a piece that starts inside
 ///       the segment, O(1)), applies posted commands, and never plans.
 ///  (T2) Lazy planning: the planning side plans only the NEXT segment (the
-///       one after the running one), in up to two variants: with its
-///       lookahead (R1) when the waypoint after it is there or the stream
-///       has ended, and to rest (R5) while that waypoint is not yet there
-///       (or the lookahead plan failed). A stream that keeps ahead of the
-///       motion costs one plan per segment. A tick that must start a
-///       segment takes the lookahead variant if it is ready, else the
-///       to-rest one (starved, R5: only a selection). Later waypoints wait
-///       in the ring, unplanned, as lookahead.
+///       one after the running one), in up to three variants: with its
+///       lookahead (R1) when the two waypoints after it are there or the
+///       stream has ended; seeing only the waypoint after it (sync.h: V1-V4,
+///       no E or V5), planned by pb_service while the one after that has
+///       not come (pb_push waits for it); and to rest (R5) while the
+///       waypoint after it is not yet there (or another plan failed). A
+///       stream that keeps ahead of the motion costs one plan per segment.
+///       A tick that must start a segment takes the lookahead variant if it
+///       is ready, else the one-waypoint one, else the to-rest one
+///       (starved, R5: only a selection). Later waypoints wait in the ring,
+///       unplanned, as lookahead.
 ///  (T3) pb_stop() and pb_quick_stop() post commands that take effect at the
 ///       next tick boundary; pb_free_slots() and pb_push() see their effect
 ///       at once.
@@ -59,7 +67,7 @@
 ///
 /// Work per call: pb_tick() is O(1) per joint, no plan (T1); pb_push(),
 /// pb_end_stream(), pb_stop() and pb_service() plan at most one segment, in
-/// at most its two variants (T2; each variant one bounded search, R4);
+/// at most two of its variants (T2; each variant one bounded search, R4);
 /// pb_quick_stop() plans no segment: one closed-form brake per joint
 /// (brake.h), which pb_tick() then evaluates, O(1) per joint. Every loop is
 /// bounded. plans_total (pb_planner_t) counts the plans;
@@ -201,7 +209,8 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
 /// Appends a waypoint. PB_ERR_ARG: NULL, NaN/Inf, |q| > PB_Q_MAX_DEG or a
 /// negative speed; PB_ERR_FULL: no free slot; PB_ERR_STATE: after end of
 /// stream; PB_ERR_RANGE: the next segment (T2), whose lookahead it
-/// completes, would be too long. On any error nothing changes. A segment
+/// completes (or whose one-waypoint variant it allows when the to-rest one
+/// failed), would be too long. On any error nothing changes. A segment
 /// further ahead is planned later (pb_service), and its failure is then
 /// pb_service's (and pb_tick's when that segment is due).
 int pb_push(pb_planner_t *p, const pb_waypoint_t *wp);
@@ -245,7 +254,7 @@ uint32_t pb_free_slots(const pb_planner_t *p);
 
 /// The planning context's step (T2): takes note of what the tick did, and
 /// plans the next segment if a variant of it is missing and can be planned
-/// (at most one segment, its two variants); retries a quick stop whose
+/// (at most one segment, two of its variants); retries a quick stop whose
 /// brakes the tick could not take. Call it often (a main loop, each poll):
 /// a segment must be planned before the one running ends. PB_OK, or the
 /// error of a lookahead plan that failed (PB_ERR_RANGE, PB_ERR_INTERNAL;
