@@ -73,13 +73,14 @@
 /// bounded. plans_total (pb_planner_t) counts the plans;
 /// tests/unit/core/test_bounded_work.c checks these bounds over random
 /// streams that starve the planner, and `make bench` measures the cost
-/// (tests/bench/bench_core.c; callgrind, host double build): pb_tick() 324
-/// instructions (paper case, mean), the largest 4,171 (a segment start; 100
-/// random cases of the property suite, seed 1); planning 13,337 per
+/// (tests/bench/bench_core.c; callgrind, host double build): pb_tick() 318
+/// instructions (paper case, mean), the largest 4,159 (a segment start; 100
+/// random cases of the property suite, seed 1); planning 23,776 per
 /// waypoint in the calls that plan (pb_push, pb_end_stream and the
 /// pb_service calls that plan, each segment's pieces prepared there; paper
-/// case), 10,272 on a random 150-waypoint path; the largest planning call
-/// 62,594 (a pb_service), pb_push 29,314. Every search is
+/// case), 18,483 on a random 150-waypoint path (13,337 and 10,272 before
+/// sync.h's rules: E and V4' evaluate the via rule twice more per joint);
+/// the largest planning call 71,081 (a pb_push). Every search is
 /// bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS
 /// fallback; R4 at most 64 attempts).
 #ifndef PARABLEND_PLANNER_H
