@@ -11,8 +11,11 @@ Modules, one job each:
   transition kinematics (sec. 1, eq. (1), Table 2)
 * :mod:`.profile`    the four-piece profile of one joint and its evaluation
 * :mod:`.segment`    ``Tmin`` (sec. 2.1) and ``fit`` (sec. 2.2)
-* :mod:`.via`        the via rule V1-V4 (sec. 3)
-* :mod:`.planner`    targets, via speeds, synchronisation, refit (sec. 4)
+* :mod:`.via`        the via rule V1-V4 (sec. 3; V4' through its ``ue_next``)
+* :mod:`.sync`       ``d_m``, the no-dip speeds (V5, R4') and the stretched
+  transitions (R6) (issue 10)
+* :mod:`.planner`    targets, via speeds (with E, V4', V4k, V5),
+  synchronisation, refit (sec. 4)
 * :mod:`.ticks`      tick evaluation (sec. 4, Ticks)
 * :mod:`.config`     input validation
 * :mod:`.plan_cli`   ``parablend plan``, the command over :func:`plan_stream`

@@ -1,5 +1,7 @@
 """The batch planner (docs/algorithm.md sec. 4; paper sec. 4.1): targets,
-via speeds, synchronised segment durations (R3) and the refit (R4).
+via speeds (V1-V4, then E, V4', V4k and V5 with the next duration
+estimated, sec. 3), synchronised segment durations (R3) and the refit (R4,
+with R4' before each fit and R6 after it).
 
 All waypoints are known and the stream has ended, so segment ``M_k`` always
 sees ``P_{k+1}`` (or is the last one and ends at rest) and starvation never
