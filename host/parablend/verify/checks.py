@@ -82,6 +82,8 @@ from ..io.waypoint_csv import read_waypoints
 Violation = collections.namedtuple("Violation", "kind joint tick value limit")
 KINDS = ("step", "start", "end", "waypoint", "vmax", "amax", "jerk", "astep", "dq", "dv",
          "fd_v", "fd_a", "fd_j", "overshoot", "direction", "hold")
+#: The kinds that assume every waypoint on a common tick (check's inner_exact).
+INNER_KINDS = ("waypoint", "overshoot", "direction", "hold")
 
 Resolution = collections.namedtuple("Resolution", "q_deg v_deg_s a_deg_s2")
 #: The planner's own CSV: values are exact up to double rounding.
@@ -248,13 +250,18 @@ def _flag_joint(out, kind, j, bad, value, limit, first_tick):
         out.append(Violation(kind, j + 1, int(i) + first_tick, float(value[i]), float(limit)))
 
 
-def check(traj, waypoints, vmax, amax, rate, jmax=0.0, rtol=1e-9, pos_tol=1e-6, resolution=EXACT):
+def check(traj, waypoints, vmax, amax, rate, jmax=0.0, rtol=1e-9, pos_tol=1e-6, resolution=EXACT,
+          inner_exact=True):
     """All invariant checks. Returns (violations, summary dict).
 
     traj: Trajectory (or anything with t, q, v, a arrays, q/v/a ticks x N);
     waypoints: K x N; vmax, amax, jmax: scalars or per-joint arrays;
     resolution: the error bound of the recorded values (EXACT, or WIRE for a
     recording of the CAN stream, then use rtol=WIRE_RTOL); see the module doc.
+    ``inner_exact=False`` leaves out what assumes every waypoint on a common
+    tick (waypoint, overshoot, direction, hold: ``INNER_KINDS``), for a path
+    tolerance (parablend.verify.path_tolerance checks the path instead); the
+    summary's "waypoint_ticks" is then None.
     """
     t, q, v, a = (np.asarray(x, dtype=float) for x in (traj.t, traj.q, traj.v, traj.a))
     wp = np.atleast_2d(np.asarray(waypoints, dtype=float))
@@ -281,14 +288,14 @@ def check(traj, waypoints, vmax, amax, rate, jmax=0.0, rtol=1e-9, pos_tol=1e-6, 
     jerk_eff = np.where(jmax > 0, jmax, amax / (2 * dt))
     _check_fd(out, q, v, a, dt, vmax, amax, jmax, jerk_eff, rtol, res)
     # Waypoints, then each segment between two matched waypoint ticks.
-    ticks = waypoint_ticks(q, wp, pos_tol, a, amax, res.q_deg)
+    ticks = waypoint_ticks(q, wp, pos_tol, a, amax, res.q_deg) if inner_exact else []
     for k, i in enumerate(ticks):
         if i < 0:
             err = np.max(np.abs(q - wp[k]), axis=1)
             near = int(np.argmin(err))
             joint = int(np.argmax(np.abs(q[near] - wp[k]))) + 1
             out.append(Violation("waypoint", joint, near, float(err[near]), pos_tol))
-    for k in range(1, len(wp)):
+    for k in range(1, len(ticks)):
         i0, i1 = ticks[k - 1], ticks[k]
         if i0 >= 0 and i1 >= 0:
             cut = slice(i0, i1 + 1)
@@ -296,7 +303,7 @@ def check(traj, waypoints, vmax, amax, rate, jmax=0.0, rtol=1e-9, pos_tol=1e-6, 
     summary = {
         "ticks": n_ticks,
         "duration_s": float(t[-1]) if n_ticks else 0.0,
-        "waypoint_ticks": ticks,
+        "waypoint_ticks": ticks if inner_exact else None,
         "peak_v": np.max(np.abs(v), axis=0),
         "peak_a": np.max(np.abs(a), axis=0),
         "peak_jerk": np.max(da, axis=0) / dt if n_ticks > 1 else np.zeros(n_joints),

@@ -18,7 +18,10 @@ measures that say whether a trajectory did, without trusting the planner:
 - ``passes_waypoints(q, wp, tol_deg)``: every inner waypoint passed within
   tol_deg, in order: waypoint k on a chord at or after the one that passed
   waypoint k - 1. Taking the earliest chord for each waypoint loses nothing
-  (any later choice leaves fewer chords for the rest).
+  (any later choice leaves fewer chords for the rest). ``pass_in_order``
+  says which chord passed each one, or that none did and how close it came;
+- ``nearest_segment(point, vertices)``: the distance and which segment of
+  the polyline is nearest (for ``parablend verify --tolerance``'s report).
 
 Work and memory: O(points x segments) arithmetic, in blocks of at most
 BLOCK_PAIRS point-segment pairs, so a 1,000-waypoint path sampled at 1 kHz
@@ -73,11 +76,26 @@ def waypoint_pass_deg(q, wp):
     return distance_to_polyline(wp, q)
 
 
-def passes_waypoints(q, wp, tol_deg):
-    """True when the samples q (S x N) pass every inner waypoint of wp
-    (K x N) within tol_deg, in order (module doc)."""
+def nearest_segment(point, vertices):
+    """(distance, k): the distance of one point (N,) from the polyline through
+    the vertices (K x N), deg, and the index k of the segment P_k-P_k+1 that
+    attains it (the first such on a tie; 0 for a single vertex)."""
+    a, d, dd = _segments(vertices)
+    dist = _project(np.atleast_2d(np.asarray(point, dtype=float)), a, d, dd)[0][0]
+    k = int(np.argmin(dist))
+    return float(dist[k]), k
+
+
+def pass_in_order(q, wp, tol_deg):
+    """For each inner waypoint of wp (K x N), in order, (chord, closest): the
+    first chord of the samples q (S x N) that passes it within tol_deg at or
+    after the place the previous passed waypoint used (chord i joins samples
+    i and i + 1), or -1, and the closest approach over those chords, deg.
+    A missed waypoint leaves the place where it was; the next is looked for
+    from there (module doc: the earliest chord loses nothing)."""
     wp = np.atleast_2d(np.asarray(wp, dtype=float))
     a, d, dd = _segments(q)
+    out = []
     chord, u0 = 0, 0.0  # the earliest place on the samples' chords the next waypoint may use
     for k in range(1, len(wp) - 1):
         # The chords from there on, the first one cut to start at u0.
@@ -88,11 +106,19 @@ def passes_waypoints(q, wp, tol_deg):
         dist, u = _project(wp[k:k + 1], a_k, d_k, dd_k)
         hit = np.flatnonzero(dist[0] <= tol_deg)
         if not len(hit):
-            return False
+            out.append((-1, float(np.min(dist[0]))))
+            continue
         j = int(hit[0])
+        out.append((chord + j, float(np.min(dist[0]))))
         # The earliest point of chord j within tol_deg: |rel - u d|^2 <= tol^2.
         du = np.sqrt(max(tol_deg ** 2 - dist[0, j] ** 2, 0.0) / dd_k[j]) if dd_k[j] > 0 else 0.0
         u_j = max(float(u[0, j]) - du, 0.0)
         u0 = (u0 + u_j * (1.0 - u0)) if j == 0 else u_j
         chord += j
-    return True
+    return out
+
+
+def passes_waypoints(q, wp, tol_deg):
+    """True when the samples q (S x N) pass every inner waypoint of wp
+    (K x N) within tol_deg, in order (module doc)."""
+    return all(chord >= 0 for chord, _ in pass_in_order(q, wp, tol_deg))
