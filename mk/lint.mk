@@ -49,9 +49,9 @@ lint-tidy:
 lint-stm32f4:
 	@$(call need_tool,cppcheck)
 	@$(call need_tool,clang-tidy)
-	cppcheck $(LINT_CPPCHECK_FLAGS) -Ifirmware/ports/stm32f4 -DPB_REAL_FLOAT $(STM32F4_SRCS) tests/stm32f4/*.c
+	cppcheck $(LINT_CPPCHECK_FLAGS) -Ifirmware/ports/stm32f4 -Ifirmware/ports/cortexm -DPB_REAL_FLOAT $(STM32F4_SRCS) tests/stm32f4/*.c
 	@mkdir -p $(BUILD)/lint
-	@clang-tidy --quiet $(STM32F4_SRCS) tests/stm32f4/*.c -- -std=c99 $(LINT_INCLUDES) -Ifirmware/ports/stm32f4 \
+	@clang-tidy --quiet $(STM32F4_SRCS) tests/stm32f4/*.c -- -std=c99 $(LINT_INCLUDES) -Ifirmware/ports/stm32f4 -Ifirmware/ports/cortexm \
 	    -DPB_REAL_FLOAT > $(BUILD)/lint/tidy-stm32f4.log 2>&1 || \
 	    { grep -v 'warnings* generated\.$$' $(BUILD)/lint/tidy-stm32f4.log; exit 1; }
 	@echo "lint: cppcheck and clang-tidy clean on firmware/ports/stm32f4"
