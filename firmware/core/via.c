@@ -15,6 +15,58 @@ static pb_real_t stop_dist(const pb_trans_law_t *law, pb_real_t u, pb_real_t cap
     return pb_trans_dist(law, u, cap_next) + pb_trans_dist(law, cap_next, PB_R(0.0));
 }
 
+static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
+
+/// The largest u >= u0 with dtr(u0, u) = Tt(x) (2 u0 + x) / 2 <= s, x = u - u0
+/// (P2), in closed form: Tt(x) is the largest of x / abar, F and sqrt(K x)
+/// (profile.h), so dtr is the largest of three distances that each grow
+/// with x, and dtr <= s holds up to the smallest of their roots:
+///   x / abar:  x^2 + 2 u0 x - 2 abar s = 0,  x = 2 abar s / (u0 + sqrt(u0^2 + 2 abar s))
+///              (the root without cancellation);
+///   F:         F (2 u0 + x) = 2 s,           x = 2 s / F - 2 u0 (<= 0: no change fits,
+///              the jump at x = 0, and u0 itself is the answer).
+/// The jerk term's root (a cubic in sqrt(x)) is left to Newton (pb_root):
+/// returns 0 where that term binds at the smaller root (sqrt(K x) is then the
+/// largest term, and its own root lies below), else 1 and *u = u0 + x.
+/// The root is good to a few ulps, well inside pb_bisect_replay_lo's margin,
+/// which makes the result the bisection's to the bit.
+static int rise_root(const pb_trans_law_t *law, pb_real_t u0, pb_real_t s, pb_real_t *u)
+{
+    pb_real_t x = PB_R(0.0);
+    if (s > PB_R(0.0)) {
+        const pb_real_t two_as = PB_R(2.0) * law->amean_deg_s2 * s;
+        x = two_as / (u0 + PB_SQRT(u0 * u0 + two_as));
+        if (law->floor_s > PB_R(0.0)) {
+            x = minr(x, PB_R(2.0) * s / law->floor_s - PB_R(2.0) * u0);
+        }
+        if (!(x > PB_R(0.0))) {
+            x = PB_R(0.0);
+        }
+    }
+    pb_real_t e;
+    (void)pb_trans_time_e(law, x, &e);
+    if (e == PB_R(0.5)) {
+        return 0;
+    }
+    *u = u0 + x;
+    return 1;
+}
+
+/// (V2) the largest u <= top (which fails V2) that stops in time, in closed
+/// form (rise_root): stop_dist grows with u; up to capn it is dtr(0, u),
+/// above it dtr(capn, u) + dtr(capn, 0). 0 where the jerk term binds.
+static int stop_root(const pb_trans_law_t *law, pb_real_t capn, pb_real_t s, pb_real_t top,
+                     pb_real_t *u)
+{
+    if (capn < top) {
+        const pb_real_t rest = s - pb_trans_dist(law, capn, PB_R(0.0));
+        if (rest >= PB_R(0.0)) {
+            return rise_root(law, capn, rest, u) && (*u = minr(*u, top), 1);
+        }
+    }
+    return rise_root(law, PB_R(0.0), s, u) && (*u = minr(*u, top), 1);
+}
+
 /// What the bisections of this file search over.
 typedef struct {
     const pb_trans_law_t *law;
@@ -80,12 +132,15 @@ pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_
      * reachable speeds form an interval ending at lo. */
     const via_ctx_t x = {law, NULL, u_prev, s_deg};
     if (cap > u_prev) {
-        /* dtr(u_prev, u) grows with u above u_prev, smooth between the kinks
-         * of the law: its root in closed form (bisect.h pb_root). */
-        pb_real_t kinks[PB_TRANS_KINKS];
-        const pb_real_t root =
-            pb_root(reach_slope, &x, s_deg, u_prev, cap, kinks, pb_trans_kinks(law, u_prev, kinks));
-        return pb_bisect_replay_lo(reachable, &x, u_prev, cap, VIA_STEPS, root);
+        /* dtr(u_prev, u) grows with u above u_prev: its root in closed form
+         * (rise_root), by Newton where the jerk term binds (bisect.h pb_root). */
+        pb_real_t root;
+        if (!rise_root(law, u_prev, s_deg, &root)) {
+            pb_real_t kinks[PB_TRANS_KINKS];
+            root = pb_root(reach_slope, &x, s_deg, u_prev, cap, kinks,
+                           pb_trans_kinks(law, u_prev, kinks));
+        }
+        return pb_bisect_replay_lo(reachable, &x, u_prev, cap, VIA_STEPS, minr(root, cap));
     }
     return pb_bisect_keep_lo(reachable, &x, PB_R(0.0), cap, VIA_STEPS);
 }
@@ -99,10 +154,13 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
     if (!stops_in_time(&x, u)) {
         /* stop_dist grows with u, smooth between the kinks of Tt(u) and
          * Tt(u - capn) (it jumps at capn): its root in closed form. */
-        pb_real_t kinks[2 * PB_TRANS_KINKS];
-        const int nk = pb_trans_kinks(law, PB_R(0.0), kinks);
-        const pb_real_t root = pb_root(stop_slope, &x, in->s_next_deg, PB_R(0.0), u, kinks,
-                                       nk + pb_trans_kinks(law, in->cap_next_deg_s, kinks + nk));
+        pb_real_t root;
+        if (!stop_root(law, in->cap_next_deg_s, in->s_next_deg, u, &root)) {
+            pb_real_t kinks[2 * PB_TRANS_KINKS];
+            const int nk = pb_trans_kinks(law, PB_R(0.0), kinks);
+            root = pb_root(stop_slope, &x, in->s_next_deg, PB_R(0.0), u, kinks,
+                           nk + pb_trans_kinks(law, in->cap_next_deg_s, kinks + nk));
+        }
         u = pb_bisect_replay_lo(stops_in_time, &x, PB_R(0.0), u, VIA_STEPS, root);
     }
     /* (V4): the largest u whose fit of M_{k+1} is not TOO_FAST; the slowest
