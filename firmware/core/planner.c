@@ -213,8 +213,28 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
         return PB_FIT_TOO_SLOW;
     }
     const fit_ctx_t x = {law, us, s, dur};
-    /* False position first (its root is mostly smooth); the jumps after 8 steps. */
-    pb_real_t lo = pb_root_free(end_excess, end_jumps, 8, &x, PB_R(0.0), ue, PB_ROOT_TOL);
+    /* In closed form (segment.h pb_seg_excess_root) where it has one. The
+     * search returns the top of {excess <= 0} as evaluated, to PB_ROOT_TOL
+     * of the bracket; the closed form solves the exact quadratic, so it is
+     * checked against that: a Newton step (with its slope) if it lands
+     * above, then the excess just above it (PB_ROOT_TOL of the bracket) must
+     * be > 0. Where it is not (a nearly flat excess, whose evaluated zeros
+     * span more than that), and without a closed form: false position (its
+     * root is mostly smooth; the jumps after 8 steps). */
+    pb_real_t lo, slope;
+    if (pb_seg_excess_root(law, us, s, dur, PB_R(0.0), ue, PB_R(0.5) * ue, &lo, &slope)) {
+        pb_real_t e_lo = end_excess(&x, lo);
+        if (e_lo > PB_R(0.0)) {
+            lo -= e_lo / slope;
+            e_lo = (lo > PB_R(0.0)) ? end_excess(&x, lo) : PB_R(1.0);
+        }
+        if (!(e_lo <= PB_R(0.0)) ||
+            !(end_excess(&x, lo + PB_R(2.0) * PB_ROOT_TOL * (lo + ue)) > PB_R(0.0))) {
+            lo = pb_root_free(end_excess, end_jumps, 8, &x, PB_R(0.0), ue, PB_ROOT_TOL);
+        }
+    } else {
+        lo = pb_root_free(end_excess, end_jumps, 8, &x, PB_R(0.0), ue, PB_ROOT_TOL);
+    }
     const int moved = lo > PB_R(0.0);
     if (moved && pb_seg_fit(law, us, lo, s, dur, cap, &trial) == PB_FIT_OK) {
         *seg = trial;

@@ -426,14 +426,15 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
     return tse + tcr;
 }
 
-/// Whether a change x > 0 takes x / abar: neither the ramp floor nor the jerk limit binds.
-static int is_linear(const pb_trans_law_t *law, pb_real_t x)
+/// Whether a change x > 0 takes x / abar: neither the ramp floor nor the
+/// jerk limit binds; *t receives that time.
+static int is_linear(const pb_trans_law_t *law, pb_real_t x, pb_real_t *t)
 {
     if (!(x > PB_R(0.0))) {
         return 0;
     }
     pb_real_t e;
-    (void)pb_trans_time_e(law, x, &e);
+    *t = pb_trans_time_e(law, x, &e);
     return e == PB_R(1.0);
 }
 
@@ -451,37 +452,50 @@ static pb_real_t solve_c(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, 
     return pb_root(dist_slope, &x, s, lo, hi, kinks, both_kinks(law, us, ue, kinks));
 }
 
+/// Which branch of dip_low_end() gave the dip's lowest c (fit_frame_t.low_by).
+enum { LOW_AT_0, LOW_LINEAR, LOW_OTHER };
+
 /// Lowest feasible c of the dip: g falls with c below min(us,ue); g(m-) <= dur.
+/// *by: which branch found it.
+/// *d_low receives d(c) there (the transition times the search found, as
+/// c_dist() computes them, reused).
 static pb_real_t dip_low_end(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t m,
-                             pb_real_t dur)
+                             pb_real_t dur, int *by, pb_real_t *d_low)
 {
     pb_real_t g;
-    (void)c_dist(law, us, ue, PB_R(0.0), dur, &g);
+    *d_low = c_dist(law, us, ue, PB_R(0.0), dur, &g);
+    *by = LOW_AT_0;
     if (fits_in(g, dur)) {
         return PB_R(0.0);
     }
+    *by = LOW_LINEAR;
     /* Shortcut: where both transitions take x / abar (the linear part of the
      * duration law), g(c) = (us + ue - 2c) / abar, and g(c) = dur (1 + eps),
      * the bound fits_in() tests, has this exact root. g falls strictly below
      * m, so it is the root the bisection converges to. */
     const pb_real_t c_lin =
         PB_R(0.5) * (us + ue - law->amean_deg_s2 * dur * (PB_R(1.0) + PB_EPS));
-    if (c_lin >= PB_R(0.0) && c_lin < m && is_linear(law, us - c_lin) &&
-        is_linear(law, ue - c_lin)) {
+    pb_real_t t1, t2;
+    if (c_lin >= PB_R(0.0) && c_lin < m && is_linear(law, us - c_lin, &t1) &&
+        is_linear(law, ue - c_lin, &t2)) {
+        /* c_dist(c_lin): t(|c - u|) = t(c - u), the law being even */
+        *d_low = c_lin * dur - PB_R(0.5) * t1 * (c_lin - us) - PB_R(0.5) * t2 * (c_lin - ue);
         return c_lin;
     }
+    *by = LOW_OTHER;
     /* One transition on the ramp floor: g is still linear below m. */
     pb_real_t c;
     const pb_real_t target = dur * (PB_R(1.0) + PB_EPS);
-    if (solve_g_lin(law, us, ue, target, PB_R(0.0), m, PB_R(0.5) * m, &c) ||
-        solve_g_jerk(law, us, ue, target, PB_R(0.0), m, PB_R(0.5) * m, &c)) {
-        return c;
+    if (!(solve_g_lin(law, us, ue, target, PB_R(0.0), m, PB_R(0.5) * m, &c) ||
+          solve_g_jerk(law, us, ue, target, PB_R(0.0), m, PB_R(0.5) * m, &c))) {
+        /* 0 is infeasible, m feasible in the limit: the root of -g(c) = -T (1 + eps) */
+        const seg_ctx_t x = {law, us, ue, dur};
+        pb_real_t kinks[SEG_KINKS];
+        c = pb_root(g_down, &x, -dur * (PB_R(1.0) + PB_EPS), PB_R(0.0), m, kinks,
+                    both_kinks(law, us, ue, kinks));
     }
-    /* 0 is infeasible, m feasible in the limit: the root of -g(c) = -T (1 + eps) */
-    const seg_ctx_t x = {law, us, ue, dur};
-    pb_real_t kinks[SEG_KINKS];
-    return pb_root(g_down, &x, -dur * (PB_R(1.0) + PB_EPS), PB_R(0.0), m, kinks,
-                   both_kinks(law, us, ue, kinks));
+    *d_low = c_dist(law, us, ue, c, dur, &g);
+    return c;
 }
 
 /// Highest feasible c of the hump up to top: g rises with c above max(us,ue).
@@ -509,7 +523,7 @@ static pb_real_t hump_high_end(const pb_trans_law_t *law, pb_real_t us, pb_real_
 /// any profile is solved: the slowest distance the joint can cover.
 typedef struct {
     pb_real_t m, big, tse, tol, d_m, d_big, c_lo, d_low;
-    int has_dip;
+    int has_dip, low_by;
 } fit_frame_t;
 
 /// PB_FIT_OK when the refit may go on, else its verdict. s_deg > 0.
@@ -531,10 +545,9 @@ static int fit_frame(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
     f->has_dip = (f->m > PB_R(0.0)) && fits_in(g_side, dur_s);
     f->c_lo = f->m;
     f->d_low = f->d_m;
+    f->low_by = LOW_OTHER;
     if (f->has_dip) {
-        pb_real_t g;
-        f->c_lo = dip_low_end(law, us, ue, f->m, dur_s);
-        f->d_low = c_dist(law, us, ue, f->c_lo, dur_s, &g);
+        f->c_lo = dip_low_end(law, us, ue, f->m, dur_s, &f->low_by, &f->d_low);
     }
     return (s_deg < f->d_low - f->tol) ? PB_FIT_TOO_FAST : PB_FIT_OK;
 }
@@ -567,6 +580,124 @@ int pb_seg_excess_jumps(const pb_trans_law_t *law, pb_real_t w, pb_real_t dur_s,
         }
     }
     return n;
+}
+
+/// The forms pb_seg_fast_excess(x, w) takes as a function of one end speed
+/// x (the other, w, and the duration T fixed), where no transition in it is
+/// under the jerk limit: fit_frame's slowest distance d_low is
+///   SPLIT_BELOW  no dip, x < w:  x T + Tt(w - x) (w - x) / 2      (d_m)
+///   SPLIT_ABOVE  no dip, x > w:  w T + Tt(x - w) (x - w) / 2      (d_m)
+///   DIP_0        the dip reaches c = 0:  (Tt(x) x + Tt(w) w) / 2   (d(0))
+///   DIP_LIN      the dip's lowest c in the linear part of the law,
+///                c = (x + w - abar T') / 2, T' = T (1 + eps):
+///                with D = x - w,  d = (2 w + D) T / 2 - abar T T' / 2
+///                + abar T'^2 / 4 + D^2 / (4 abar)
+///                (x - c and w - c are (abar T' +- D) / 2, and their
+///                squares sum to (abar^2 T'^2 + D^2) / 2)
+/// With Tt = x / abar (e = 1) or F (e = 0) each is a quadratic in x, so
+/// d_low = s + tol has a root in closed form on each piece.
+enum { FORM_NONE, FORM_SPLIT_BELOW, FORM_SPLIT_ABOVE, FORM_DIP_0, FORM_DIP_LIN };
+
+/// The form at x and the term of the law (e) of the transition in it that
+/// varies with x (FORM_NONE: TOO_SLOW, a jerk term, x == w, or a dip whose
+/// lowest c is not in closed form here).
+static int excess_form(const pb_trans_law_t *law, pb_real_t x, pb_real_t w, pb_real_t s_deg,
+                       pb_real_t dur_s, pb_real_t *e)
+{
+    fit_frame_t f;
+    *e = PB_R(-1.0);
+    if (fit_frame(law, x, w, s_deg, dur_s, &f) == PB_FIT_TOO_SLOW || x == w) {
+        return FORM_NONE;
+    }
+    int form;
+    if (!f.has_dip) {
+        (void)pb_trans_time_e(law, f.big - f.m, e);
+        form = (x < w) ? FORM_SPLIT_BELOW : FORM_SPLIT_ABOVE;
+    } else if (f.low_by == LOW_AT_0) {
+        pb_real_t e_w;
+        (void)pb_trans_time_e(law, x, e);
+        (void)pb_trans_time_e(law, w, &e_w);
+        form = (e_w == PB_R(0.5)) ? FORM_NONE : FORM_DIP_0;
+    } else {
+        *e = PB_R(1.0); /* dip_low_end's shortcut: both transitions linear */
+        form = (f.low_by == LOW_LINEAR) ? FORM_DIP_LIN : FORM_NONE;
+    }
+    return (*e == PB_R(0.5)) ? FORM_NONE : form;
+}
+
+/// The root in x of d_low = s + tol in one form and term (excess_form),
+/// or -1 if that piece has none.
+static pb_real_t excess_form_root(const pb_trans_law_t *law, int form, pb_real_t e, pb_real_t w,
+                                  pb_real_t s_deg, pb_real_t dur_s, pb_real_t *slope)
+{
+    const pb_real_t a = law->amean_deg_s2, fl = law->floor_s, t = dur_s;
+    const pb_real_t st = s_deg + PB_EPS * (PB_R(1.0) + s_deg); /* s + tol (fit_frame) */
+    const int lin = (e == PB_R(1.0));
+    pb_real_t x = PB_R(-1.0);
+    *slope = PB_R(0.0);
+    if (form == FORM_SPLIT_BELOW) {
+        const pb_real_t c = w * t - st;
+        if (lin) {
+            /* D^2 / (2 abar) + T D + c = 0, the root with D > -abar T (d_low rising) */
+            const pb_real_t disc = a * a * t * t - PB_R(2.0) * a * c;
+            if (disc >= PB_R(0.0)) {
+                x = w - PB_R(2.0) * a * c / (a * t + PB_SQRT(disc));
+            }
+            *slope = t - (w - x) / a;
+        } else {
+            x = (st - PB_R(0.5) * fl * w) / (t - PB_R(0.5) * fl); /* T > F: Tt fits */
+            *slope = t - PB_R(0.5) * fl;
+        }
+    } else if (form == FORM_SPLIT_ABOVE) {
+        const pb_real_t r = st - w * t; /* Tt(D) D / 2 = r */
+        if (r >= PB_R(0.0)) {
+            x = w + (lin ? PB_SQRT(PB_R(2.0) * a * r) : PB_R(2.0) * r / fl);
+        }
+        *slope = lin ? (x - w) / a : PB_R(0.5) * fl;
+    } else if (form == FORM_DIP_0) {
+        const pb_real_t r = PB_R(2.0) * st - pb_trans_time(law, w) * w; /* Tt(x) x = r */
+        if (r > PB_R(0.0)) {
+            x = lin ? PB_SQRT(a * r) : r / fl;
+        }
+        *slope = lin ? x / a : PB_R(0.5) * fl;
+    } else if (form == FORM_DIP_LIN) {
+        /* times 4 abar: D^2 + 2 abar T D + 4 abar c0 = 0, D > -abar T */
+        const pb_real_t tp = t * (PB_R(1.0) + PB_EPS);
+        const pb_real_t c0 = w * t - PB_R(0.5) * a * t * tp + PB_R(0.25) * a * tp * tp - st;
+        const pb_real_t disc = a * a * t * t - PB_R(4.0) * a * c0;
+        if (disc >= PB_R(0.0)) {
+            x = w - PB_R(4.0) * a * c0 / (a * t + PB_SQRT(disc));
+        }
+        *slope = PB_R(0.5) * t + PB_R(0.5) * (x - w) / a;
+    }
+    return x;
+}
+
+int pb_seg_excess_root(const pb_trans_law_t *law, pb_real_t w, pb_real_t s_deg, pb_real_t dur_s,
+                       pb_real_t lo, pb_real_t hi, pb_real_t probe, pb_real_t *x,
+                       pb_real_t *slope)
+{
+    if (!(s_deg > PB_R(0.0))) {
+        return 0;
+    }
+    pb_real_t e;
+    int form = excess_form(law, probe, w, s_deg, dur_s, &e);
+    /* Two tries: the piece at the probe, then the piece its root lies on. */
+    for (int attempt = 0; attempt < 2 && form != FORM_NONE; attempt++) {
+        const pb_real_t root = excess_form_root(law, form, e, w, s_deg, dur_s, slope);
+        if (!(root > lo && root < hi)) {
+            return 0;
+        }
+        pb_real_t e_root;
+        const int form_root = excess_form(law, root, w, s_deg, dur_s, &e_root);
+        if (form_root == form && e_root == e) {
+            *x = root; /* on the piece whose form it solves: the root, to rounding */
+            return 1;
+        }
+        form = form_root;
+        e = e_root;
+    }
+    return 0;
 }
 
 int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,

@@ -175,8 +175,15 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
              * converges, and the jumps only after 8 steps that have not
              * (docs/algorithm.md 2). */
             const int after = (law->jerk_k_s2 > PB_R(0.0)) ? 0 : 8;
-            const pb_real_t root = pb_root_free_from(v4_excess, v4_jumps, after, &x, PB_R(0.0), e_0,
-                                                     u, e_u, PB_R(0.25) * PB_REPLAY_TOL);
+            /* First in closed form (segment.h pb_seg_excess_root), probed
+             * where false position would step first. */
+            const pb_real_t probe = u * (e_0 / (e_0 - e_u));
+            pb_real_t root, slope;
+            if (!pb_seg_excess_root(law, in->cap_next_deg_s, in->s_next_deg, in->t_next_s,
+                                    PB_R(0.0), u, probe, &root, &slope)) {
+                root = pb_root_free_from(v4_excess, v4_jumps, after, &x, PB_R(0.0), e_0, u, e_u,
+                                         PB_R(0.25) * PB_REPLAY_TOL);
+            }
             u = pb_bisect_replay_lo(v4_holds, &x, PB_R(0.0), u, VIA_STEPS, root);
         }
     }

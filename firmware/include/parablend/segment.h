@@ -91,6 +91,23 @@ pb_real_t pb_seg_fast_excess(const pb_trans_law_t *law, pb_real_t us, pb_real_t 
 /// (bisect.h pb_root_free). Writes the positive ones, at most PB_SEG_JUMPS. O(1).
 int pb_seg_excess_jumps(const pb_trans_law_t *law, pb_real_t w, pb_real_t dur_s, pb_real_t *out);
 
+/// Where pb_seg_fast_excess() crosses 0 as a function of one end speed x
+/// (either argument; the other end w, s_deg > 0 and dur_s fixed), in closed
+/// form: where no transition in it is under the jerk limit, the slowest
+/// distance is a quadratic in x on each piece of the law (segment.c), so
+/// the root of the piece at x = probe is solved, and accepted if it lies on
+/// that piece, inside (lo, hi); else once more on the piece where it lies.
+/// Returns 1, *x and the excess's slope there, *slope (> 0), or 0 (a jerk
+/// term, a jump, no root on those pieces): the caller searches (bisect.h
+/// pb_root_free). *x is the root of the exact quadratic, rounded: it may lie
+/// either side of the root of the excess as evaluated (whose own rounding
+/// is ~ulp(w T) / slope), so a caller that needs a side checks it, and one
+/// that needs that root polishes it (a Newton step with *slope).
+/// O(1): four evaluations of the excess at most.
+int pb_seg_excess_root(const pb_trans_law_t *law, pb_real_t w, pb_real_t s_deg, pb_real_t dur_s,
+                       pb_real_t lo, pb_real_t hi, pb_real_t probe, pb_real_t *x,
+                       pb_real_t *slope);
+
 /// A hold: the joint stays where it is.
 void pb_seg_hold(pb_seg_t *seg);
 
