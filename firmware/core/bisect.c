@@ -37,12 +37,27 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
                               int steps, pb_real_t root)
 {
     const pb_real_t margin = PB_REPLAY_TOL * (PB_FABS(lo) + PB_FABS(hi));
-    for (int i = 0; i < steps; i++) {
+    const pb_real_t r_lo = root - margin, r_hi = root + margin;
+    int i = 0;
+    /* The steps whose mid lies outside the margin, decided by the side of
+     * root alone (a loop of its own: no call in it, nothing to spill). */
+    for (; i < steps; i++) {
+        const pb_real_t mid = PB_R(0.5) * (lo + hi);
+        if (mid < r_lo) {
+            lo = mid;
+        } else if (mid > r_hi) {
+            hi = mid;
+        } else {
+            break;
+        }
+    }
+    /* From the first mid inside it: the predicate there. */
+    for (; i < steps; i++) {
         const pb_real_t mid = PB_R(0.5) * (lo + hi);
         int keep;
-        if (mid < root - margin) {
+        if (mid < r_lo) {
             keep = 1;
-        } else if (mid > root + margin) {
+        } else if (mid > r_hi) {
             keep = 0;
         } else {
             keep = pred(ctx, mid);

@@ -8,6 +8,7 @@ void pb_trans_law_init(pb_trans_law_t *law, pb_real_t amax_deg_s2, pb_real_t jma
     const pb_real_t one = PB_R(1.0);
     law->ratio = ratio;
     law->amean_deg_s2 = PB_R(0.5) * (one + ratio) * amax_deg_s2;           /* (P1) */
+    law->inv_amean_s2_deg = one / law->amean_deg_s2;
     /* Each ramp lasts 2 tau = (1 - r) T / 2 >= min_ramp_ticks * dt. */
     law->floor_s = PB_R(2.0) * (pb_real_t)min_ramp_ticks * dt_s / (one - ratio);
     /* (P3): 8 x / ((1 - r^2) T^2) <= jmax  <=>  T >= sqrt(x * 8 / ((1 - r^2) jmax)). */

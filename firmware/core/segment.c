@@ -378,7 +378,8 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
         /* Rule S1: cruise at the segment's target speed if the transitions fit. */
         const pb_real_t t1 = pb_trans_time(law, ccap - us);
         const pb_real_t t2 = pb_trans_time(law, ccap - ue);
-        const pb_real_t dtr = hump_dist(law, us, ue, ccap);
+        /* hump_dist(ccap) with these times (pb_trans_time is even in dv) */
+        const pb_real_t dtr = PB_R(0.5) * t1 * (us + ccap) + PB_R(0.5) * t2 * (ccap + ue);
         if (dtr <= s_deg) {
             const pb_real_t tc = (s_deg - dtr) / ccap;
             finish(seg, us, ccap, ue, PB_R(0.0), t1, tc, t2);
@@ -773,10 +774,10 @@ int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t 
     const pb_real_t d_x = c_dist(law, us, ue, x, dur_s, &g);
     if (s_deg <= d_x + tol || x >= big) {
         const pb_real_t c = solve_c(law, us, ue, s_deg, dur_s, m, x);
-        pb_real_t gc;
-        (void)c_dist(law, us, ue, c, dur_s, &gc);
-        if (fits_in(gc, dur_s) && c > m && c < big) {
-            finish_c(law, seg, us, c, ue, dur_s);
+        const pb_real_t t1 = pb_trans_time(law, c - us);
+        const pb_real_t t2 = pb_trans_time(law, c - ue);
+        if (fits_in(t1 + t2, dur_s) && c > m && c < big) {
+            finish(seg, us, c, ue, PB_R(0.0), t1, dur_s - t1 - t2, t2); /* finish_c() */
             return PB_FIT_OK;
         }
     }

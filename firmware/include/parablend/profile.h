@@ -38,6 +38,8 @@ typedef struct {
     pb_real_t floor_s;      ///< 2 * min_ramp_ticks * dt / (1 - r): shortest transition
     pb_real_t jerk_k_s2;    ///< 8 / ((1 - r^2) jmax), 0 when there is no jerk limit
     pb_real_t ratio;        ///< r, the constant-acceleration share of a transition
+    pb_real_t inv_amean_s2_deg; ///< 1 / amean_deg_s2: the law's divide, once (float
+                                ///< builds multiply by it; Cortex-M0+ has no divider)
 } pb_trans_law_t;
 
 /// Position offset, velocity and acceleration of a joint inside a piece.
@@ -65,7 +67,14 @@ static inline pb_real_t pb_trans_time_e(const pb_trans_law_t *law, pb_real_t dv_
     if (x <= PB_R(0.0)) {
         return PB_R(0.0);
     }
+#ifdef PB_REAL_FLOAT
+    /* The float targets multiply by the reciprocal (the M0+ divides in
+     * software); the double build divides, one instruction on its hosts,
+     * rounded as the reference rounds it (test_reference's agreement). */
+    pb_real_t t = x * law->inv_amean_s2_deg;
+#else
     pb_real_t t = x / law->amean_deg_s2;
+#endif
     *e = PB_R(1.0);
     if (law->floor_s > t) {
         t = law->floor_s;
