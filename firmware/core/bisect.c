@@ -36,37 +36,29 @@ pb_real_t pb_bisect_keep_hi(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_r
 pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                               int steps, pb_real_t root)
 {
-    const pb_real_t margin = PB_REPLAY_TOL * (PB_FABS(lo) + PB_FABS(hi));
-    const pb_real_t r_lo = root - margin, r_hi = root + margin;
-    int i = 0;
-    /* The steps whose mid lies outside the margin, decided by the side of
-     * root alone (a loop of its own: no call in it, nothing to spill). */
-    for (; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        if (mid < r_lo) {
-            lo = mid;
-        } else if (mid > r_hi) {
-            hi = mid;
-        } else {
-            break;
-        }
+    /* Every step decided by the side of root (no call in the loop): the
+     * end that mid replaces is indexed by that side (b[0] lo, b[1] hi), a
+     * store per step where a branch-free select of both ends takes twice
+     * the instructions. */
+    pb_real_t b[2] = {lo, hi};
+    for (int i = 0; i < steps; i++) {
+        const pb_real_t mid = PB_R(0.5) * (b[0] + b[1]);
+        b[mid > root] = mid;
     }
-    /* From the first mid inside it: the predicate there. */
-    for (; i < steps; i++) {
-        const pb_real_t mid = PB_R(0.5) * (lo + hi);
-        int keep;
-        if (mid < r_lo) {
-            keep = 1;
-        } else if (mid > r_hi) {
-            keep = 0;
-        } else {
-            keep = pred(ctx, mid);
-        }
-        if (keep) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    /* An end that never moved is the caller's, where pred is known. */
+    const int lo_moved = b[0] != lo, hi_moved = b[1] != hi;
+    const pb_real_t lo0 = lo, hi0 = hi;
+    lo = b[0];
+    hi = b[1];
+    /* The check that makes the result the bisection's: with pred changing
+     * once, if it holds at the final lo and fails at the final hi, its
+     * change lies between them, so every mid at or below lo held and every
+     * one at or above hi failed, and each step went the way the bisection's
+     * would. A root in another final bracket (off by more than the
+     * bisection's resolution, or beside a mid by a rounding) fails it: then
+     * the bisection itself, as written. */
+    if ((lo_moved && !pred(ctx, lo)) || (hi_moved && pred(ctx, hi))) {
+        return pb_bisect_keep_lo(pred, ctx, lo0, hi0, steps);
     }
     return lo;
 }

@@ -24,18 +24,22 @@ pb_real_t pb_bisect_keep_hi(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_r
                             int steps);
 
 /// pb_bisect_keep_lo's very steps and result, given the root its predicate
-/// changes at (from pb_root / pb_root_free): a mid farther than
-/// PB_REPLAY_TOL (relative to the bracket) from root is decided by which
-/// side of it it lies on, one closer by pred itself. The result is the
-/// bisection's to the bit wherever pred changes once, at root within that
-/// margin; a few steps' work where the bisection does `steps` evaluations.
+/// changes at (from pb_root / pb_root_free / a closed form): every mid is
+/// decided by which side of root it lies on, then pred is checked at the
+/// final lo and hi (two evaluations), and if either disagrees (root is not
+/// in the final bracket the bisection reaches) the bisection runs as
+/// written (pb_bisect_keep_lo). The result is the bisection's to the bit
+/// wherever pred changes once, for any root; two evaluations where root
+/// is within the bisection's resolution of the change, `steps` more where not.
 /// Used where the bisection's resolution (the via speeds' 2^-40) is coarser
 /// than rounding, so that the answer is the bisection's, not the exact root.
 pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                               int steps, pb_real_t root);
 
-/// The margin of pb_bisect_replay_lo (relative; the closed forms are good
-/// to a few ulps).
+/// The tolerance (relative to the bracket) to which via.c's searches find
+/// the roots they hand to pb_bisect_replay_lo: below the via speeds'
+/// bisection resolution (2^-40, 9e-13, in double), so that the root is
+/// mostly inside the bisection's final bracket (the replay checks it).
 #ifdef PB_REAL_FLOAT
 #define PB_REPLAY_TOL PB_R(4e-6)
 #else
