@@ -176,6 +176,18 @@ static int end_jumps(const void *ctx, pb_real_t *out)
     return pb_seg_excess_jumps(x->law, x->us, x->dur, out);
 }
 
+/// R4's profile at end speed 0 into *seg if that fit is OK (then 1).
+static int fit_at_0(const pb_trans_law_t *law, pb_real_t us, pb_real_t s, pb_real_t dur,
+                    pb_real_t cap, pb_seg_t *seg)
+{
+    pb_seg_t trial;
+    if (pb_seg_fit(law, us, PB_R(0.0), s, dur, cap, &trial) != PB_FIT_OK) {
+        return 0;
+    }
+    *seg = trial;
+    return 1;
+}
+
 /// (R4) fit joint j to dur; lowers its end speed if it would arrive too fast.
 ///
 /// docs/algorithm.md 4, R4: bisect the end speed on [0, ue] (TOO_FAST ->
@@ -194,23 +206,27 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
     }
     pb_seg_t trial;
     int found = 0;
-    const int r0 = pb_seg_fit(law, us, PB_R(0.0), s, dur, cap, &trial);
-    if (r0 == PB_FIT_TOO_FAST) {
-        return r0;
+    /* The end speed 0 (the bisection's lo): TOO_FAST there ends it (the
+     * fit's own test, pb_seg_too_fast, no profile solved); its profile,
+     * which the bisection keeps if no later mid is OK, is solved only
+     * where that can matter (fit_at_0). */
+    if (pb_seg_too_fast(law, us, PB_R(0.0), s, dur)) {
+        return PB_FIT_TOO_FAST;
     }
-    if (r0 == PB_FIT_OK) {
-        *seg = trial;
-        found = 1;
-    }
+    int have_0 = 0;
     /* Below us - X (X the largest change a transition makes in dur) every
      * end speed is TOO_SLOW before the TOO_FAST test; if none is left below
      * ue, or the fit is TOO_FAST from there up (the excess grows with ue),
      * no mid of R4's bisection gives an OK fit and none was kept: the joint
      * fails, found at once. */
     const pb_real_t ue_min = us - pb_trans_max_change(law, dur * (PB_R(1.0) + PB_EPS));
-    if (!found && (ue_min >= ue || (ue_min > PB_R(0.0) &&
-                                    pb_seg_fast_excess(law, us, ue_min, s, dur) > PB_R(0.0)))) {
-        return PB_FIT_TOO_SLOW;
+    if (ue_min >= ue ||
+        (ue_min > PB_R(0.0) && pb_seg_fast_excess(law, us, ue_min, s, dur) > PB_R(0.0))) {
+        have_0 = 1;
+        found = fit_at_0(law, us, s, dur, cap, seg);
+        if (!found) {
+            return PB_FIT_TOO_SLOW;
+        }
     }
     const fit_ctx_t x = {law, us, s, dur};
     /* In closed form (segment.h pb_seg_excess_root) where it has one. The
@@ -239,6 +255,9 @@ static int fit_joint(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_r
     if (moved && pb_seg_fit(law, us, lo, s, dur, cap, &trial) == PB_FIT_OK) {
         *seg = trial;
         return PB_FIT_OK;
+    }
+    if (!have_0) {
+        found = fit_at_0(law, us, s, dur, cap, seg);
     }
     if (moved) {
         pb_real_t hi = ue;
