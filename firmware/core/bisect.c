@@ -41,7 +41,18 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
      * store per step where a branch-free select of both ends takes twice
      * the instructions. */
     pb_real_t b[2] = {lo, hi};
-    for (int i = 0; i < steps; i++) {
+    int i = 0;
+    for (; i + 4 <= steps; i += 4) { /* four steps a turn: the loop's own count once */
+        pb_real_t mid = PB_R(0.5) * (b[0] + b[1]);
+        b[mid > root] = mid;
+        mid = PB_R(0.5) * (b[0] + b[1]);
+        b[mid > root] = mid;
+        mid = PB_R(0.5) * (b[0] + b[1]);
+        b[mid > root] = mid;
+        mid = PB_R(0.5) * (b[0] + b[1]);
+        b[mid > root] = mid;
+    }
+    for (; i < steps; i++) {
         const pb_real_t mid = PB_R(0.5) * (b[0] + b[1]);
         b[mid > root] = mid;
     }

@@ -31,10 +31,12 @@ static pb_real_t c_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, p
     return c * dur - PB_R(0.5) * t1 * (c - us) - PB_R(0.5) * t2 * (c - ue);
 }
 
-/// Distance of the two shortest transitions us -> c -> ue alone (tc = 0).
-static pb_real_t hump_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t c)
+/// Distance of the two shortest transitions us -> c -> ue alone (tc = 0),
+/// their times t1 = Tt(c - us) and t2 = Tt(c - ue) at hand: pb_trans_dist's
+/// (P2) of each, Tt being even in the change.
+static pb_real_t hump_dist(pb_real_t us, pb_real_t ue, pb_real_t c, pb_real_t t1, pb_real_t t2)
 {
-    return pb_trans_dist(law, us, c) + pb_trans_dist(law, c, ue);
+    return PB_R(0.5) * t1 * (us + c) + PB_R(0.5) * t2 * (c + ue);
 }
 
 /// Most kinks of a function of c with transitions from us and from ue.
@@ -203,9 +205,19 @@ static int law_pieces(const pb_trans_law_t *law, const pb_real_t u[2], pb_real_t
 static int on_pieces(const pb_trans_law_t *law, const pb_real_t u[2], pb_real_t c,
                      const pb_real_t sg[2], const pb_real_t ev[2])
 {
-    pb_real_t s2[2], e2[2];
-    return law_pieces(law, u, c, s2, e2) && s2[0] == sg[0] && s2[1] == sg[1] && e2[0] == ev[0] &&
-           e2[1] == ev[1];
+    /* law_pieces() at c, compared term by term, the sign before the law */
+    for (int i = 0; i < 2; i++) {
+        const pb_real_t x = c - u[i];
+        pb_real_t e;
+        if (x == PB_R(0.0) || (x > PB_R(0.0)) != (sg[i] > PB_R(0.0))) {
+            return 0;
+        }
+        (void)pb_trans_time_e(law, x, &e);
+        if (e != ev[i]) {
+            return 0; /* (ev is never the jerk term's 1/2: law_pieces refused it) */
+        }
+    }
+    return 1;
 }
 
 /// d(c) = s (hump = 0) or the hump's dtr(us, c) + dtr(c, ue) = s (hump = 1),
@@ -378,8 +390,7 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
         /* Rule S1: cruise at the segment's target speed if the transitions fit. */
         const pb_real_t t1 = pb_trans_time(law, ccap - us);
         const pb_real_t t2 = pb_trans_time(law, ccap - ue);
-        /* hump_dist(ccap) with these times (pb_trans_time is even in dv) */
-        const pb_real_t dtr = PB_R(0.5) * t1 * (us + ccap) + PB_R(0.5) * t2 * (ccap + ue);
+        const pb_real_t dtr = hump_dist(us, ue, ccap, t1, t2);
         if (dtr <= s_deg) {
             const pb_real_t tc = (s_deg - dtr) / ccap;
             finish(seg, us, ccap, ue, PB_R(0.0), t1, tc, t2);
@@ -399,10 +410,10 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
                     c = pb_root(hump_slope, &x, s_deg, big, ccap, kinks,
                                 both_kinks(law, us, ue, kinks));
                 }
-                const pb_real_t h = hump_dist(law, us, ue, c);
-                const pb_real_t tc = (c > PB_R(0.0)) ? (s_deg - h) / c : PB_R(0.0);
                 const pb_real_t u1 = pb_trans_time(law, c - us);
                 const pb_real_t u2 = pb_trans_time(law, c - ue);
+                const pb_real_t h = hump_dist(us, ue, c, u1, u2);
+                const pb_real_t tc = (c > PB_R(0.0)) ? (s_deg - h) / c : PB_R(0.0);
                 finish(seg, us, c, ue, PB_R(0.0), u1, tc, u2);
                 return u1 + seg->tc_s + u2;
             }
