@@ -9,7 +9,10 @@
 ///    does where a dip appears, segment.h pb_seg_excess_jumps) must give the
 ///    boundary a full bisection converges to, whether the jump is named
 ///    (before false position or after some steps) or not, and on a smooth
-///    function the root to its tolerance.
+///    function the root to its tolerance, also where the function is flat
+///    to rounding from lo up to close to a root orders of magnitude below
+///    hi (the excess near end speed 0, where false position stalls), within
+///    the work bisect.h states.
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -144,12 +147,45 @@ static void test_root_free_smooth(void **state)
     }
 }
 
+/// f = -tol until it is lifted by c x^1.5 (the slowest distance's jerk
+/// term at an end speed x near 0: below the distance's rounding it leaves
+/// the excess at exactly -tol), so false position's steps from lo = 0 only
+/// double there. at: where the term reaches tol; jump: tol.
+static pb_real_t flat_then_rising(const void *ctx, pb_real_t x)
+{
+    step_t *s = (step_t *)(uintptr_t)ctx;
+    s->calls++;
+    const pb_real_t r = x / s->at;
+    const pb_real_t lift = s->jump * r * PB_SQRT(r);
+    return (lift < PB_R(1e-4) * s->jump) ? -s->jump : lift - s->jump;
+}
+
+static void test_root_free_flat_then_rising(void **state)
+{
+    (void)state;
+    uint64_t st = 4242u;
+    for (int k = 0; k < 2000; k++) {
+        const pb_real_t hi = rnd(&st, 1.0, 10.0);
+        /* the root 1e-8 .. 1e-6 of hi, below a plateau of -tol */
+        step_t s = {hi * (pb_real_t)pow(10.0, (double)rnd(&st, -8.0, -6.0)),
+                    (pb_real_t)pow(10.0, (double)rnd(&st, -13.0, -9.0)), 0};
+        const pb_real_t got =
+            pb_root_free(flat_then_rising, NULL, 8, &s, PB_R(0.0), hi, PB_ROOT_TOL);
+        assert_true(flat_then_rising(&s, got) <= PB_R(0.0));
+        PBT_NEAR(got, s.at, 64.0 * (double)PB_ROOT_ULP * (double)s.at);
+        /* the bound bisect.h states (a false position that stalls on the
+         * plateau ends in the bisection's steps) */
+        assert_true(s.calls <= 2 + PB_ROOT_STEPS + 2 * PB_JUMPS_MAX + PB_BISECT_STEPS);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_keep_lo_hi_are_the_plain_bisection),
         cmocka_unit_test(test_root_free_on_a_jump),
         cmocka_unit_test(test_root_free_smooth),
+        cmocka_unit_test(test_root_free_flat_then_rising),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
