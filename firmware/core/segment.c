@@ -450,14 +450,28 @@ static int is_linear(const pb_trans_law_t *law, pb_real_t x, pb_real_t *t)
     return e == PB_R(1.0);
 }
 
-/// The c with d(c) = s on [lo, hi] where d(lo) <= s <= d(hi): the root the
-/// bisection of docs/algorithm.md converges to, in closed form.
+/// Whether s lies below d(lo) = d_lo by more than the rounding of d's terms
+/// (within the tolerance fit_frame allows, the refit's tol): then the root
+/// solve_c's search answers is lo itself (pb_root's test of a jump at lo:
+/// d rises from lo, so d(lo + margin) > s).
+static int below_lo(pb_real_t d_lo, pb_real_t s, pb_real_t lo, pb_real_t dur)
+{
+    return d_lo - s > PB_R(16.0) * PB_ROOT_ULP * (s + PB_FABS(lo) * dur + PB_R(1.0));
+}
+
+/// The c with d(c) = s on [lo, hi] where d(lo) <= s <= d(hi) (or s below
+/// d(lo) within tol: lo): the root the bisection of docs/algorithm.md
+/// converges to, in closed form.
 static pb_real_t solve_c(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
                          pb_real_t dur, pb_real_t lo, pb_real_t hi)
 {
     pb_real_t c;
     if (solve_quad2(law, us, ue, s, dur, 0, lo, hi, &c)) {
         return c;
+    }
+    pb_real_t g;
+    if (below_lo(c_dist(law, us, ue, lo, dur, &g), s, lo, dur)) {
+        return lo;
     }
     const seg_ctx_t x = {law, us, ue, dur};
     pb_real_t kinks[SEG_KINKS];
@@ -722,6 +736,14 @@ int pb_seg_too_fast(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_re
     return fit_frame(law, us, ue, s_deg, dur_s, &f) == PB_FIT_TOO_FAST;
 }
 
+/// solve_c() from the dip's lowest c, whose d the frame holds (f->d_low):
+/// s at or just below it (fit_frame's tol) gives c_lo without a search.
+static pb_real_t solve_c_dip(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s,
+                             pb_real_t dur, const fit_frame_t *f, pb_real_t hi)
+{
+    return below_lo(f->d_low, s, f->c_lo, dur) ? f->c_lo : solve_c(law, us, ue, s, dur, f->c_lo, hi);
+}
+
 int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
                pb_real_t dur_s, pb_real_t ccap, pb_seg_t *seg)
 {
@@ -752,12 +774,12 @@ int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t 
         if (s_deg > d_top + tol) {
             return PB_FIT_TOO_SLOW;
         }
-        finish_c(law, seg, us, solve_c(law, us, ue, s_deg, dur_s, c_lo, top), ue, dur_s);
+        finish_c(law, seg, us, solve_c_dip(law, us, ue, s_deg, dur_s, &f, top), ue, dur_s);
         return PB_FIT_OK;
     }
     if (s_deg <= d_m) {
         if (has_dip) {
-            finish_c(law, seg, us, solve_c(law, us, ue, s_deg, dur_s, c_lo, m), ue, dur_s);
+            finish_c(law, seg, us, solve_c_dip(law, us, ue, s_deg, dur_s, &f, m), ue, dur_s);
         } else {
             finish_split(law, seg, us, ue, s_deg, dur_s); /* s == d_m within tol */
         }
