@@ -58,13 +58,14 @@ static int rise_root(const pb_trans_law_t *law, pb_real_t u0, pb_real_t s, pb_re
 static int stop_root(const pb_trans_law_t *law, pb_real_t capn, pb_real_t s, pb_real_t top,
                      pb_real_t *u)
 {
-    if (capn < top) {
-        const pb_real_t rest = s - pb_trans_dist(law, capn, PB_R(0.0));
-        if (rest >= PB_R(0.0)) {
-            return rise_root(law, capn, rest, u) && (*u = minr(*u, top), 1);
-        }
+    /* above capn if capn itself stops in time, else below it */
+    const pb_real_t rest = (capn < top) ? s - pb_trans_dist(law, capn, PB_R(0.0)) : PB_R(-1.0);
+    const int found = (rest >= PB_R(0.0)) ? rise_root(law, capn, rest, u)
+                                          : rise_root(law, PB_R(0.0), s, u);
+    if (found) {
+        *u = minr(*u, top);
     }
-    return rise_root(law, PB_R(0.0), s, u) && (*u = minr(*u, top), 1);
+    return found;
 }
 
 /// What the bisections of this file search over.
