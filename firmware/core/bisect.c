@@ -74,6 +74,30 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
     return lo;
 }
 
+pb_real_t pb_bisect_replay_near(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
+                                int steps, pb_real_t root, pb_real_t tol)
+{
+    /* The steps whose mid lies farther than tol from root, by its side of
+     * root (as pb_bisect_replay_lo: b[0] lo, b[1] hi); a mid that is an
+     * end moves nothing, as in halve(). */
+    pb_real_t b[2] = {lo, hi};
+    int i = 0;
+    for (; i < steps; i++) {
+        const pb_real_t mid = PB_R(0.5) * (b[0] + b[1]);
+        if (PB_FABS(mid - root) <= tol) {
+            break;
+        }
+        b[mid > root] = mid;
+    }
+    /* With pred changing once, pred holding at the last root-decided lo and
+     * failing at the last such hi means every such step went pred's way;
+     * the rest are the bisection's own. */
+    if ((b[0] != lo && !pred(ctx, b[0])) || (b[1] != hi && pred(ctx, b[1]))) {
+        return pb_bisect_keep_lo(pred, ctx, lo, hi, steps);
+    }
+    return pb_bisect_keep_lo(pred, ctx, b[0], b[1], steps - i);
+}
+
 /// The fallback bisections of pb_root and pb_root_free, on "f(mid) <=
 /// target": written out rather than through pb_bisect_keep_lo and an
 /// adaptor predicate, so that the stack check (tools/stack-stm32f4.py,

@@ -186,6 +186,58 @@ static int no_dip_holds(const void *ctx, pb_real_t x)
     return pb_sync_d_min(n->law, n->w, x, n->dur) <= n->s_tol;
 }
 
+/// Where no_dip_holds changes on [0, x], in closed form; 0 where the jerk
+/// term binds (then the bisection). With g(y) = Tt(y) y / 2, the largest of
+/// y^2 / (2 abar), F y / 2 and sqrt(K) y^(3/2) / 2 (profile.h), d_m is
+/// x dur + g(w - x) below w and w dur + g(x - w) above it: convex on each
+/// side, so with 0 holding and x failing it changes once, and with
+/// r = s_tol - w dur:
+///   r >= 0 (w holds): above w, at y = x - w, the smallest of the terms'
+///     roots of g(y) = r: sqrt(2 abar r) and 2 r / F;
+///   r < 0: below w, at y = w - x, the largest of the lower roots of
+///     term - dur y = r: -2 r / (dur + sqrt(dur^2 + 2 r / abar)) (without
+///     cancellation) and -r / (dur - F / 2).
+/// Good to a few ulps: pb_bisect_replay_near checks it and makes the result
+/// the bisection's to the bit.
+static int no_dip_root(const nodip_ctx_t *n, pb_real_t *root, pb_real_t *tol)
+{
+    const pb_trans_law_t *law = n->law;
+    const pb_real_t r = n->s_tol - n->w * n->dur, F = law->floor_s;
+    pb_real_t y;
+    if (r >= PB_R(0.0)) {
+        y = PB_SQRT(PB_R(2.0) * law->amean_deg_s2 * r);
+        if (F > PB_R(0.0)) {
+            y = minr(y, PB_R(2.0) * r / F);
+        }
+    } else {
+        const pb_real_t disc = n->dur * n->dur + PB_R(2.0) * r / law->amean_deg_s2;
+        if (!(disc >= PB_R(0.0))) {
+            return 0;
+        }
+        y = PB_R(-2.0) * r / (n->dur + PB_SQRT(disc));
+        if (F > PB_R(0.0)) {
+            const pb_real_t slack = n->dur - PB_R(0.5) * F;
+            if (!(slack > PB_R(0.0))) {
+                return 0;
+            }
+            y = maxr(y, -r / slack);
+        }
+    }
+    /* d_m's slope in x there: g'(y) is y / abar, F / 2 (whichever term
+     * binds), and dur - g'(y) below w. d_m is rounded to a few ulps of
+     * s_tol, which moves where pred changes by that over the slope. */
+    pb_real_t e;
+    const pb_real_t tt = pb_trans_time_e(law, y, &e);
+    const pb_real_t g1 = (e == PB_R(1.0)) ? y / law->amean_deg_s2 : PB_R(0.5) * tt;
+    const pb_real_t slope = PB_FABS((r >= PB_R(0.0)) ? g1 : n->dur - g1);
+    *root = (r >= PB_R(0.0)) ? n->w + y : n->w - y;
+    if (e == PB_R(0.5) || !(slope > PB_R(0.0))) { /* the jerk term binds: no closed form */
+        return 0;
+    }
+    *tol = PB_R(64.0) * PB_ROOT_ULP * (PB_FABS(*root) + (n->s_tol + n->w * n->dur) / slope);
+    return 1;
+}
+
 pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t s_deg,
                          pb_real_t dur_s)
 {
@@ -193,7 +245,13 @@ pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb
     if (no_dip_holds(&n, x) || !no_dip_holds(&n, PB_R(0.0))) {
         return x;
     }
-    return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
+    pb_real_t root, tol;
+    if (!no_dip_root(&n, &root, &tol)) {
+        return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
+    }
+    /* The root is good to a few ulps, the bisection's resolution finer:
+     * its last steps, within tol of the root, evaluate d_m. */
+    return pb_bisect_replay_near(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS, root, tol);
 }
 
 /// R6 for a hump (c > M): no cruise, both transitions at one mean
