@@ -180,7 +180,7 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
              * where false position would step first. */
             const pb_real_t probe = u * (e_0 / (e_0 - e_u));
             pb_real_t root, slope;
-            if (!pb_seg_excess_root(law, in->cap_next_deg_s, in->s_next_deg, in->t_next_s,
+            if (!pb_seg_excess_root(law, in->ue_next_deg_s, in->s_next_deg, in->t_next_s,
                                     PB_R(0.0), u, probe, &root, &slope)) {
                 root = pb_root_free_from(v4_excess, v4_jumps, after, &x, PB_R(0.0), e_0, u, e_u,
                                          PB_R(0.25) * PB_REPLAY_TOL);
