@@ -49,10 +49,10 @@ static pb_real_t next_lower_bound(const pb_sync_ctx_t *c, int lvl)
     return (t > PB_R(0.0)) ? pb_sync_ticks(c->rate_hz, t) * c->dt_s : PB_R(0.0);
 }
 
-/// The via rule (via.h) for joint j at P_{k+lvl}: V4 against t_next,
-/// leaving M_{k+lvl+1} at ue_next (0 t_next: V1-V3 only).
-static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
-                         pb_real_t t_next, pb_real_t ue_next)
+/// The via rule's input (via.h) for joint j at P_{k+lvl}: V4 against
+/// t_next, leaving M_{k+lvl+1} at ue_next (0 t_next: V1-V3 only).
+static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
+                          pb_real_t t_next, pb_real_t ue_next)
 {
     pb_via_in_t in;
     in.u_prev_deg_s = u_prev;
@@ -62,6 +62,14 @@ static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pre
     in.cap_next_deg_s = c->cap[lvl + 1][j];
     in.t_next_s = t_next;
     in.ue_next_deg_s = ue_next;
+    return in;
+}
+
+/// The via rule (via.h) for joint j at P_{k+lvl} (via_in's arguments).
+static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
+                         pb_real_t t_next, pb_real_t ue_next)
+{
+    const pb_via_in_t in = via_in(c, lvl, j, u_prev, t_next, ue_next);
     return pb_via_speed(&c->law[j], &in);
 }
 
@@ -112,11 +120,18 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
                   const uint8_t pass[PB_JOINTS], pb_real_t *n_ticks)
 {
-    pb_real_t u0[PB_JOINTS], ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS], n2, t2max, n, tmax;
+    pb_real_t u2[PB_JOINTS], u0[PB_JOINTS], ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS];
+    pb_real_t n2, t2max, n, tmax;
     uint8_t pass2[PB_JOINTS];
-    /* (E) V1-V3 at P_k, today's via speeds at P_{k+1} from there, M_{k+1}'s ticks. */
+    /* (E) V1-V3 at P_k, today's via speeds at P_{k+1} from there, M_{k+1}'s ticks.
+     * V1-V2 (u2) do not depend on t_next or ue_next: once for E and V4'. */
     for (int j = 0; j < PB_JOINTS; j++) {
-        u0[j] = pass[j] ? via_one(c, 0, j, us[j], PB_R(0.0), PB_R(0.0)) : PB_R(0.0);
+        u2[j] = u0[j] = PB_R(0.0);
+        if (pass[j]) {
+            const pb_via_in_t in = via_in(c, 0, j, us[j], PB_R(0.0), PB_R(0.0));
+            u2[j] = pb_via_stop_cap(&c->law[j], &in);
+            u0[j] = pb_via_reach(&c->law[j], us[j], in.s_deg, u2[j]);
+        }
     }
     pb_sync_vias(c, 1, u0, ue2, pass2);
     if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
@@ -125,7 +140,13 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
     const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
     /* (V4') V4 against T2, leaving M_{k+1} at the joint's own estimated speed. */
     for (int j = 0; j < PB_JOINTS; j++) {
-        uv[j] = pass[j] ? via_one(c, 0, j, us[j], T2, ue2[j]) : PB_R(0.0);
+        uv[j] = PB_R(0.0);
+        if (pass[j]) {
+            const pb_via_in_t in = via_in(c, 0, j, us[j], T2, ue2[j]);
+            const pb_real_t u4 = pb_via_next_fit(&c->law[j], &in, u2[j]);
+            /* V3 of an unchanged u2 is u0 */
+            uv[j] = (u4 == u2[j]) ? u0[j] : pb_via_reach(&c->law[j], us[j], in.s_deg, u4);
+        }
     }
     if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
         return SYNC_ERR_INTERNAL;

@@ -146,7 +146,7 @@ pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_
     return pb_bisect_keep_lo(reachable, &x, PB_R(0.0), cap, VIA_STEPS);
 }
 
-pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
+pb_real_t pb_via_stop_cap(const pb_trans_law_t *law, const pb_via_in_t *in)
 {
     /* (V1) */
     pb_real_t u = in->cap_deg_s > in->cap_next_deg_s ? in->cap_deg_s : in->cap_next_deg_s;
@@ -164,6 +164,12 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
         }
         u = pb_bisect_replay_lo(stops_in_time, &x, PB_R(0.0), u, VIA_STEPS, root);
     }
+    return u;
+}
+
+pb_real_t pb_via_next_fit(const pb_trans_law_t *law, const pb_via_in_t *in, pb_real_t u)
+{
+    const via_ctx_t x = {law, in, PB_R(0.0), PB_R(0.0)};
     /* (V4): the largest u whose fit of M_{k+1} is not TOO_FAST; the slowest
      * distance grows with u, found by its own search, so false position on
      * it (pb_root_free) instead of Newton. */
@@ -188,7 +194,13 @@ pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
             u = pb_bisect_replay_lo(v4_holds, &x, PB_R(0.0), u, VIA_STEPS, root);
         }
     }
+    return u;
+}
+
+pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in)
+{
     /* (V3) last: with a jerk limit the speeds reachable below u_prev need not
      * reach down to 0 in one interval, so V2/V4 may not lower u after it. */
+    const pb_real_t u = pb_via_next_fit(law, in, pb_via_stop_cap(law, in));
     return pb_via_reach(law, in->u_prev_deg_s, in->s_deg, u);
 }

@@ -42,6 +42,18 @@ typedef struct {
 /// the same sign. Bounded work (a fixed number of bisections).
 pb_real_t pb_via_speed(const pb_trans_law_t *law, const pb_via_in_t *in);
 
+/// pb_via_speed's stages, for callers that apply the rule to one joint at
+/// one waypoint more than once (sync.c): pb_via_speed is
+/// pb_via_reach(u_prev, s, pb_via_next_fit(in, pb_via_stop_cap(in))).
+/// (V1-V2) the larger target speed, lowered to one that can stop within
+/// M_{k+1}: depends on cap_deg_s, cap_next_deg_s and s_next_deg only.
+pb_real_t pb_via_stop_cap(const pb_trans_law_t *law, const pb_via_in_t *in);
+
+/// (V4) u (from pb_via_stop_cap) lowered to the largest speed whose fit of
+/// M_{k+1} in t_next_s, ending at ue_next_deg_s, is not too fast; u itself
+/// if t_next_s is 0 or u fits.
+pb_real_t pb_via_next_fit(const pb_trans_law_t *law, const pb_via_in_t *in, pb_real_t u);
+
 /// Largest end speed u <= cap that a single shortest transition from
 /// u_prev reaches within s_deg (u == u_prev needs no room). (V3)
 pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_deg,
