@@ -289,7 +289,8 @@ static int plan_slot(pb_planner_t *p, int see)
         s[j] = PB_FABS(d);
         us[j] = PB_FABS(p->plan_v_deg_s[j]);
     }
-    pb_sync_vias(&c, 0, us, ue, pass); /* (R2) V1-V4 */
+    pb_sync_stage_t stage;
+    pb_sync_vias(&c, 0, us, ue, pass, (see == SEE_AHEAD) ? &stage : NULL); /* (R2) V1-V4 */
     pb_real_t longest = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
         const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], c.cap[0][j], NULL);
@@ -303,7 +304,7 @@ static int plan_slot(pb_planner_t *p, int see)
     }
 
     pb_real_t n = ticks_for(p, longest);
-    if (see == SEE_AHEAD && any && pb_sync_ahead(&c, us, ue, pass, &n) != PB_OK) {
+    if (see == SEE_AHEAD && any && pb_sync_ahead(&c, us, ue, pass, &stage, &n) != PB_OK) {
         return PB_ERR_INTERNAL;
     }
     int ok = 0;

@@ -65,21 +65,16 @@ static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pr
     return in;
 }
 
-/// The via rule (via.h) for joint j at P_{k+lvl} (via_in's arguments).
-static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
-                         pb_real_t t_next, pb_real_t ue_next)
-{
-    const pb_via_in_t in = via_in(c, lvl, j, u_prev, t_next, ue_next);
-    return pb_via_speed(&c->law[j], &in);
-}
-
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
-                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS])
+                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st)
 {
     int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         ue[j] = PB_R(0.0);
         pass[j] = 0u;
+        if (st != NULL) {
+            st->stop_cap_deg_s[j] = st->free_deg_s[j] = PB_R(0.0);
+        }
         if ((uint32_t)lvl + 2u <= c->known) {
             const pb_real_t sg = sign_of(move_of(c, lvl, j));
             pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == sign_of(move_of(c, lvl + 1, j)));
@@ -91,8 +86,18 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
     }
     const pb_real_t t_next = next_lower_bound(c, lvl);
     for (int j = 0; j < PB_JOINTS; j++) {
-        if (pass[j]) {
-            ue[j] = via_one(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+        if (!pass[j]) {
+            continue;
+        }
+        /* pb_via_speed, by its stages (via.h) */
+        const pb_trans_law_t *law = &c->law[j];
+        const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+        const pb_real_t u2 = pb_via_stop_cap(law, &in);
+        const pb_real_t u4 = pb_via_next_fit(law, &in, u2);
+        ue[j] = pb_via_reach(law, us[j], in.s_deg, u4);
+        if (st != NULL) {
+            st->stop_cap_deg_s[j] = u2;
+            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], in.s_deg, u2);
         }
     }
 }
@@ -118,22 +123,15 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
 }
 
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
-                  const uint8_t pass[PB_JOINTS], pb_real_t *n_ticks)
+                  const uint8_t pass[PB_JOINTS], const pb_sync_stage_t *st, pb_real_t *n_ticks)
 {
-    pb_real_t u2[PB_JOINTS], u0[PB_JOINTS], ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS];
-    pb_real_t n2, t2max, n, tmax;
+    pb_real_t ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS], n2, t2max, n, tmax;
     uint8_t pass2[PB_JOINTS];
-    /* (E) V1-V3 at P_k, today's via speeds at P_{k+1} from there, M_{k+1}'s ticks.
-     * V1-V2 (u2) do not depend on t_next or ue_next: once for E and V4'. */
-    for (int j = 0; j < PB_JOINTS; j++) {
-        u2[j] = u0[j] = PB_R(0.0);
-        if (pass[j]) {
-            const pb_via_in_t in = via_in(c, 0, j, us[j], PB_R(0.0), PB_R(0.0));
-            u2[j] = pb_via_stop_cap(&c->law[j], &in);
-            u0[j] = pb_via_reach(&c->law[j], us[j], in.s_deg, u2[j]);
-        }
-    }
-    pb_sync_vias(c, 1, u0, ue2, pass2);
+    /* (E) V1-V3 at P_k (kept by pb_sync_vias: V1-V2, u2, do not depend on
+     * t_next or ue_next, so once for R2, E and V4'), today's via speeds at
+     * P_{k+1} from there, M_{k+1}'s ticks. */
+    const pb_real_t *u2 = st->stop_cap_deg_s, *u0 = st->free_deg_s;
+    pb_sync_vias(c, 1, u0, ue2, pass2, NULL);
     if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
         return SYNC_ERR_INTERNAL;
     }

@@ -54,19 +54,29 @@ typedef struct {
 /// (R3) whole ticks covering dur_s: max(1, ceil(dur f - 1e-9 - dur f PB_TICK_REL)).
 pb_real_t pb_sync_ticks(uint32_t rate_hz, pb_real_t dur_s);
 
+/// The stages of the via rule at P_k that pb_sync_vias (lvl 0) finds and
+/// pb_sync_ahead uses again: V1-V2's speed (via.h pb_via_stop_cap) and its
+/// V3 (E's speed), for the joints that pass P_k (0 for the others).
+typedef struct {
+    pb_real_t stop_cap_deg_s[PB_JOINTS];
+    pb_real_t free_deg_s[PB_JOINTS];
+} pb_sync_stage_t;
+
 /// Today's via speeds (V1-V4, via.h) at P_{k+lvl} of the joints that pass it,
 /// entering M_{k+lvl} at speeds us: ue[j] (0 for a joint that stops there,
 /// and for every joint when the waypoint after it is not known), pass[j] 1
-/// for a joint passing it. lvl 0 or 1.
+/// for a joint passing it. lvl 0 or 1. st: where to keep the stages for
+/// pb_sync_ahead (NULL: not kept).
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
-                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS]);
+                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st);
 
 /// E, V4', V4k and V5 for M_k (known == 3, or 2 with the stream ended
-/// after P_{k+1}): from today's via speeds ue (pb_sync_vias lvl 0) and the
-/// ticks *n_ticks they give, the chosen ones in ue and their ticks in
-/// *n_ticks. PB_OK (0), or PB_ERR_INTERNAL (-6) if a Tmin fails.
+/// after P_{k+1}): from today's via speeds ue (pb_sync_vias lvl 0, which
+/// kept its stages in st) and the ticks *n_ticks they give, the chosen ones
+/// in ue and their ticks in *n_ticks. PB_OK (0), or PB_ERR_INTERNAL (-6) if
+/// a Tmin fails.
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
-                  const uint8_t pass[PB_JOINTS], pb_real_t *n_ticks);
+                  const uint8_t pass[PB_JOINTS], const pb_sync_stage_t *st, pb_real_t *n_ticks);
 
 /// d_m(w, x, dur_s): the least distance covered in dur_s from w to x (or x
 /// to w) without a dip. O(1).
