@@ -38,11 +38,11 @@ pb_real_t pb_bisect_replay_lo(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb
 
 /// pb_bisect_keep_lo's very steps and result where its resolution is finer
 /// than rounding (pred may not change once within a few ulps of its root):
-/// mids farther than tol from root are decided by their side of it, the
-/// others by pred itself (the bisection's own steps, about log2(tol / ulp)
-/// of them); then pred at the last root-decided mid on each side (two
-/// evaluations) checks that root was right within tol, and if not the
-/// bisection runs as written. The result is the bisection's to the bit
+/// the steps up to the first mid within tol of root are decided by their
+/// side of it, the rest by pred itself (pb_bisect_keep_lo on what is left,
+/// about log2(tol / ulp) steps); pred at the last root-decided end on each
+/// side (two evaluations) checks that root was right, and if not the
+/// bisection runs as written from the start. The result is the bisection's to the bit
 /// wherever pred changes once outside tol of root, for any root.
 pb_real_t pb_bisect_replay_near(pb_pred_fn pred, const void *ctx, pb_real_t lo, pb_real_t hi,
                                 int steps, pb_real_t root, pb_real_t tol);
