@@ -49,10 +49,10 @@ static pb_real_t next_lower_bound(const pb_sync_ctx_t *c, int lvl)
     return (t > PB_R(0.0)) ? pb_sync_ticks(c->rate_hz, t) * c->dt_s : PB_R(0.0);
 }
 
-/// The via rule (via.h) for joint j at P_{k+lvl}: V4 against t_next,
-/// leaving M_{k+lvl+1} at ue_next (0 t_next: V1-V3 only).
-static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
-                         pb_real_t t_next, pb_real_t ue_next)
+/// The via rule's input (via.h) for joint j at P_{k+lvl}: V4 against
+/// t_next, leaving M_{k+lvl+1} at ue_next (0 t_next: V1-V3 only).
+static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_prev,
+                          pb_real_t t_next, pb_real_t ue_next)
 {
     pb_via_in_t in;
     in.u_prev_deg_s = u_prev;
@@ -62,16 +62,19 @@ static pb_real_t via_one(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pre
     in.cap_next_deg_s = c->cap[lvl + 1][j];
     in.t_next_s = t_next;
     in.ue_next_deg_s = ue_next;
-    return pb_via_speed(&c->law[j], &in);
+    return in;
 }
 
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
-                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS])
+                  pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st)
 {
     int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         ue[j] = PB_R(0.0);
         pass[j] = 0u;
+        if (st != NULL) {
+            st->stop_cap_deg_s[j] = st->free_deg_s[j] = PB_R(0.0);
+        }
         if ((uint32_t)lvl + 2u <= c->known) {
             const pb_real_t sg = sign_of(move_of(c, lvl, j));
             pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == sign_of(move_of(c, lvl + 1, j)));
@@ -83,8 +86,18 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
     }
     const pb_real_t t_next = next_lower_bound(c, lvl);
     for (int j = 0; j < PB_JOINTS; j++) {
-        if (pass[j]) {
-            ue[j] = via_one(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+        if (!pass[j]) {
+            continue;
+        }
+        /* pb_via_speed, by its stages (via.h) */
+        const pb_trans_law_t *law = &c->law[j];
+        const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+        const pb_real_t u2 = pb_via_stop_cap(law, &in);
+        const pb_real_t u4 = pb_via_next_fit(law, &in, u2);
+        ue[j] = pb_via_reach(law, us[j], in.s_deg, u4);
+        if (st != NULL) {
+            st->stop_cap_deg_s[j] = u2;
+            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], in.s_deg, u2);
         }
     }
 }
@@ -110,22 +123,28 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
 }
 
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
-                  const uint8_t pass[PB_JOINTS], pb_real_t *n_ticks)
+                  const uint8_t pass[PB_JOINTS], const pb_sync_stage_t *st, pb_real_t *n_ticks)
 {
-    pb_real_t u0[PB_JOINTS], ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS], n2, t2max, n, tmax;
+    pb_real_t ue2[PB_JOINTS], uv[PB_JOINTS], tm[PB_JOINTS], n2, t2max, n, tmax;
     uint8_t pass2[PB_JOINTS];
-    /* (E) V1-V3 at P_k, today's via speeds at P_{k+1} from there, M_{k+1}'s ticks. */
-    for (int j = 0; j < PB_JOINTS; j++) {
-        u0[j] = pass[j] ? via_one(c, 0, j, us[j], PB_R(0.0), PB_R(0.0)) : PB_R(0.0);
-    }
-    pb_sync_vias(c, 1, u0, ue2, pass2);
+    /* (E) V1-V3 at P_k (kept by pb_sync_vias: V1-V2, u2, do not depend on
+     * t_next or ue_next, so once for R2, E and V4'), today's via speeds at
+     * P_{k+1} from there, M_{k+1}'s ticks. */
+    const pb_real_t *u2 = st->stop_cap_deg_s, *u0 = st->free_deg_s;
+    pb_sync_vias(c, 1, u0, ue2, pass2, NULL);
     if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
         return SYNC_ERR_INTERNAL;
     }
     const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
     /* (V4') V4 against T2, leaving M_{k+1} at the joint's own estimated speed. */
     for (int j = 0; j < PB_JOINTS; j++) {
-        uv[j] = pass[j] ? via_one(c, 0, j, us[j], T2, ue2[j]) : PB_R(0.0);
+        uv[j] = PB_R(0.0);
+        if (pass[j]) {
+            const pb_via_in_t in = via_in(c, 0, j, us[j], T2, ue2[j]);
+            const pb_real_t u4 = pb_via_next_fit(&c->law[j], &in, u2[j]);
+            /* V3 of an unchanged u2 is u0 */
+            uv[j] = (u4 == u2[j]) ? u0[j] : pb_via_reach(&c->law[j], us[j], in.s_deg, u4);
+        }
     }
     if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
         return SYNC_ERR_INTERNAL;
@@ -186,6 +205,58 @@ static int no_dip_holds(const void *ctx, pb_real_t x)
     return pb_sync_d_min(n->law, n->w, x, n->dur) <= n->s_tol;
 }
 
+/// Where no_dip_holds changes on [0, x], in closed form; 0 where the jerk
+/// term binds (then the bisection). With g(y) = Tt(y) y / 2, the largest of
+/// y^2 / (2 abar), F y / 2 and sqrt(K) y^(3/2) / 2 (profile.h), d_m is
+/// x dur + g(w - x) below w and w dur + g(x - w) above it: convex on each
+/// side, so with 0 holding and x failing it changes once, and with
+/// r = s_tol - w dur:
+///   r >= 0 (w holds): above w, at y = x - w, the smallest of the terms'
+///     roots of g(y) = r: sqrt(2 abar r) and 2 r / F;
+///   r < 0: below w, at y = w - x, the largest of the lower roots of
+///     term - dur y = r: -2 r / (dur + sqrt(dur^2 + 2 r / abar)) (without
+///     cancellation) and -r / (dur - F / 2).
+/// Good to a few ulps: pb_bisect_replay_near checks it and makes the result
+/// the bisection's to the bit.
+static int no_dip_root(const nodip_ctx_t *n, pb_real_t *root, pb_real_t *tol)
+{
+    const pb_trans_law_t *law = n->law;
+    const pb_real_t r = n->s_tol - n->w * n->dur, F = law->floor_s;
+    pb_real_t y;
+    if (r >= PB_R(0.0)) {
+        y = PB_SQRT(PB_R(2.0) * law->amean_deg_s2 * r);
+        if (F > PB_R(0.0)) {
+            y = minr(y, PB_R(2.0) * r / F);
+        }
+    } else {
+        const pb_real_t disc = n->dur * n->dur + PB_R(2.0) * r / law->amean_deg_s2;
+        if (!(disc >= PB_R(0.0))) {
+            return 0;
+        }
+        y = PB_R(-2.0) * r / (n->dur + PB_SQRT(disc));
+        if (F > PB_R(0.0)) {
+            const pb_real_t slack = n->dur - PB_R(0.5) * F;
+            if (!(slack > PB_R(0.0))) {
+                return 0;
+            }
+            y = maxr(y, -r / slack);
+        }
+    }
+    /* d_m's slope in x there: g'(y) is y / abar, F / 2 (whichever term
+     * binds), and dur - g'(y) below w. d_m is rounded to a few ulps of
+     * s_tol, which moves where pred changes by that over the slope. */
+    pb_real_t e;
+    const pb_real_t tt = pb_trans_time_e(law, y, &e);
+    const pb_real_t g1 = (e == PB_R(1.0)) ? y / law->amean_deg_s2 : PB_R(0.5) * tt;
+    const pb_real_t slope = PB_FABS((r >= PB_R(0.0)) ? g1 : n->dur - g1);
+    *root = (r >= PB_R(0.0)) ? n->w + y : n->w - y;
+    if (e == PB_R(0.5) || !(slope > PB_R(0.0))) { /* the jerk term binds: no closed form */
+        return 0;
+    }
+    *tol = PB_R(64.0) * PB_ROOT_ULP * (PB_FABS(*root) + (n->s_tol + n->w * n->dur) / slope);
+    return 1;
+}
+
 pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t s_deg,
                          pb_real_t dur_s)
 {
@@ -193,7 +264,13 @@ pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb
     if (no_dip_holds(&n, x) || !no_dip_holds(&n, PB_R(0.0))) {
         return x;
     }
-    return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
+    pb_real_t root, tol;
+    if (!no_dip_root(&n, &root, &tol)) {
+        return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
+    }
+    /* The root is good to a few ulps, the bisection's resolution finer:
+     * its last steps, within tol of the root, evaluate d_m. */
+    return pb_bisect_replay_near(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS, root, tol);
 }
 
 /// R6 for a hump (c > M): no cruise, both transitions at one mean
