@@ -119,11 +119,6 @@ static pb_real_t target_speed(const pb_planner_t *p, int j, pb_real_t speed)
     return (speed > PB_R(0.0) && speed < vmax) ? speed : vmax;
 }
 
-static pb_real_t sign_of(pb_real_t x)
-{
-    return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
-}
-
 /// (R3) ticks for a duration (sync.h pb_sync_ticks).
 static pb_real_t ticks_for(const pb_planner_t *p, pb_real_t dur_s)
 {
@@ -285,7 +280,7 @@ static int plan_slot(pb_planner_t *p, int see)
     int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         const pb_real_t d = c.q[1][j] - c.q[0][j];
-        sg[j] = sign_of(d);
+        sg[j] = pb_sign(d);
         s[j] = PB_FABS(d);
         us[j] = PB_FABS(p->plan_v_deg_s[j]);
     }
@@ -399,7 +394,7 @@ static void prepare(pb_planner_t *p, int v)
     const pb_real_t dur = (pb_real_t)p->out.n_ticks * p->dt_s; /* as plan_slot fit it */
     for (int j = 0; j < PB_JOINTS; j++) {
         pb_seg_t seg;
-        pb_seg_unpack(&p->law[j], &p->out.seg[j], sign_of(sl->q_deg[j] - p->plan_q_deg[j]), dur,
+        pb_seg_unpack(&p->law[j], &p->out.seg[j], pb_sign(sl->q_deg[j] - p->plan_q_deg[j]), dur,
                       &seg);
         pb_run_start(&b->run[j], &seg, p->plan_q_deg[j], p->cfg.ratio, p->dt_s);
         b->q_end_deg[j] = sl->q_deg[j];

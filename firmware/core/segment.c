@@ -18,9 +18,6 @@
 #include "parablend/segment.h"
 #include "parablend/bisect.h"
 
-static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
-static pb_real_t maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
-
 /// d(c) for duration dur; *g receives g(c).
 static pb_real_t c_dist(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t c,
                         pb_real_t dur, pb_real_t *g)
@@ -151,14 +148,14 @@ static void finish_split(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t us,
                          pb_real_t s, pb_real_t dur)
 {
     const pb_real_t tse = pb_trans_time(law, ue - us);
-    const pb_real_t rest = maxr(dur - tse, PB_R(0.0));
+    const pb_real_t rest = pb_maxr(dur - tse, PB_R(0.0));
     pb_real_t ta;
     if (us == ue) {
         ta = rest;
     } else {
         /* s = us ta + ue (rest - ta) + tse (us + ue)/2 */
         ta = (s - PB_R(0.5) * tse * (us + ue) - ue * rest) / (us - ue);
-        ta = minr(maxr(ta, PB_R(0.0)), rest);
+        ta = pb_minr(pb_maxr(ta, PB_R(0.0)), rest);
     }
     finish(seg, us, ue, ue, ta, tse, rest - ta, PB_R(0.0));
 }
@@ -384,8 +381,8 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
         pb_seg_hold(seg);
         return PB_R(0.0);
     }
-    const pb_real_t m = minr(us, ue);
-    const pb_real_t big = maxr(us, ue);
+    const pb_real_t m = pb_minr(us, ue);
+    const pb_real_t big = pb_maxr(us, ue);
     if (ccap > PB_R(0.0)) {
         /* Rule S1: cruise at the segment's target speed if the transitions fit. */
         const pb_real_t t1 = pb_trans_time(law, ccap - us);
@@ -429,7 +426,7 @@ pb_real_t pb_seg_min_time(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue,
     if (single > s_deg * (PB_R(1.0) + PB_EPS) + PB_EPS) {
         return PB_R(-1.0); /* the speeds given cannot be joined within s */
     }
-    const pb_real_t tcr = maxr(s_deg - single, PB_R(0.0)) / big;
+    const pb_real_t tcr = pb_maxr(s_deg - single, PB_R(0.0)) / big;
     if (us >= ue) {
         finish(seg, us, ue, ue, tcr, tse, PB_R(0.0), PB_R(0.0));
     } else {
@@ -556,8 +553,8 @@ typedef struct {
 static int fit_frame(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t s_deg,
                      pb_real_t dur_s, fit_frame_t *f)
 {
-    f->m = minr(us, ue);
-    f->big = maxr(us, ue);
+    f->m = pb_minr(us, ue);
+    f->big = pb_maxr(us, ue);
     f->tse = pb_trans_time(law, f->big - f->m);
     f->tol = PB_EPS * (PB_R(1.0) + s_deg);
     if (!fits_in(f->tse, dur_s)) {
@@ -803,7 +800,7 @@ int pb_seg_fit(const pb_trans_law_t *law, pb_real_t us, pb_real_t ue, pb_real_t 
     }
     /* Between the ends: a blend with its cruise between us and ue (Fig. 5:
      * slow down to the target speed, cruise, then stop), else the split. */
-    const pb_real_t x = minr(top, big);
+    const pb_real_t x = pb_minr(top, big);
     const pb_real_t d_x = c_dist(law, us, ue, x, dur_s, &g);
     if (s_deg <= d_x + tol || x >= big) {
         const pb_real_t c = solve_c(law, us, ue, s_deg, dur_s, m, x);
@@ -841,7 +838,7 @@ void pb_seg_unpack(const pb_trans_law_t *law, const pb_seg_pack_t *pk, pb_real_t
     const pb_real_t t1 = pk->t1_s;
     const pb_real_t t2 = pk->t2_s;
     (void)law; /* t1, t2 kept: R6 (sync.h) may have stretched them */
-    const pb_real_t tc = (c == ue) ? maxr(dur_s - t1, PB_R(0.0)) - pk->ta_s : dur_s - t1 - t2;
+    const pb_real_t tc = (c == ue) ? pb_maxr(dur_s - t1, PB_R(0.0)) - pk->ta_s : dur_s - t1 - t2;
     finish(seg, us, c, ue, pk->ta_s, t1, tc, t2);
     seg->sign = sign;
 }

@@ -3,17 +3,7 @@
 #include "parablend/sync.h"
 #include "parablend/via.h"
 #include "parablend/bisect.h"
-
-/// pb_planner.h's error code for a search that gave up (PB_ERR_INTERNAL).
-#define SYNC_ERR_INTERNAL (-6)
-
-static pb_real_t sign_of(pb_real_t x)
-{
-    return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
-}
-
-static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
-static pb_real_t maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
+#include "parablend/core_error.h"
 
 pb_real_t pb_sync_ticks(uint32_t rate_hz, pb_real_t dur_s)
 {
@@ -37,14 +27,14 @@ static pb_real_t next_lower_bound(const pb_sync_ctx_t *c, int lvl)
         const pb_real_t dn = move_of(c, lvl + 1, j);
         const pb_real_t sn = PB_FABS(dn);
         pb_real_t lj;
-        if (sign_of(move_of(c, lvl, j)) * sign_of(dn) > PB_R(0.0)) {
+        if (pb_sign(move_of(c, lvl, j)) * pb_sign(dn) > PB_R(0.0)) {
             lj = sn / c->vmax_deg_s[j];
         } else {
             const pb_real_t capn = c->cap[lvl + 1][j];
             const pb_real_t ue = pb_via_reach(&c->law[j], PB_R(0.0), sn, capn);
             lj = pb_seg_min_time(&c->law[j], PB_R(0.0), ue, sn, capn, NULL);
         }
-        t = maxr(t, lj);
+        t = pb_maxr(t, lj);
     }
     return (t > PB_R(0.0)) ? pb_sync_ticks(c->rate_hz, t) * c->dt_s : PB_R(0.0);
 }
@@ -76,8 +66,8 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
             st->stop_cap_deg_s[j] = st->free_deg_s[j] = PB_R(0.0);
         }
         if ((uint32_t)lvl + 2u <= c->known) {
-            const pb_real_t sg = sign_of(move_of(c, lvl, j));
-            pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == sign_of(move_of(c, lvl + 1, j)));
+            const pb_real_t sg = pb_sign(move_of(c, lvl, j));
+            pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == pb_sign(move_of(c, lvl + 1, j)));
             any |= pass[j];
         }
     }
@@ -103,7 +93,7 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
 }
 
 /// (R3) ticks of M_{k+lvl} with speeds us -> ue, and each joint's Tmin;
-/// *longest the largest Tmin. PB_OK or SYNC_ERR_INTERNAL.
+/// *longest the largest Tmin. PB_OK or PB_ERR_INTERNAL.
 static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
                      const pb_real_t ue[PB_JOINTS], pb_real_t tm[PB_JOINTS], pb_real_t *n,
                      pb_real_t *longest)
@@ -113,9 +103,9 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
         tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
                                 c->cap[lvl][j], NULL);
         if (tm[j] < PB_R(0.0)) {
-            return SYNC_ERR_INTERNAL;
+            return PB_ERR_INTERNAL;
         }
-        t = maxr(t, tm[j]);
+        t = pb_maxr(t, tm[j]);
     }
     *n = pb_sync_ticks(c->rate_hz, t);
     *longest = t;
@@ -133,7 +123,7 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
     const pb_real_t *u2 = st->stop_cap_deg_s, *u0 = st->free_deg_s;
     pb_sync_vias(c, 1, u0, ue2, pass2, NULL);
     if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
-        return SYNC_ERR_INTERNAL;
+        return PB_ERR_INTERNAL;
     }
     const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
     /* (V4') V4 against T2, leaving M_{k+1} at the joint's own estimated speed. */
@@ -147,7 +137,7 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
         }
     }
     if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
-        return SYNC_ERR_INTERNAL;
+        return PB_ERR_INTERNAL;
     }
     /* (V4k) M_k keeps the duration today's via speeds give it. */
     const pb_real_t n_t = *n_ticks;
@@ -155,11 +145,11 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
         const pb_real_t t_keep = n_t * c->dt_s * (PB_R(1.0) + PB_EPS);
         for (int j = 0; j < PB_JOINTS; j++) {
             if (pass[j] && tm[j] > t_keep) {
-                uv[j] = maxr(uv[j], ue[j]);
+                uv[j] = pb_maxr(uv[j], ue[j]);
             }
         }
         if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
-            return SYNC_ERR_INTERNAL;
+            return PB_ERR_INTERNAL;
         }
     }
     /* (V5) no dip ahead, towards the estimated speed at P_{k+1}. */
@@ -189,7 +179,7 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
 
 pb_real_t pb_sync_d_min(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t dur_s)
 {
-    const pb_real_t m = minr(w, x), M = maxr(w, x);
+    const pb_real_t m = pb_minr(w, x), M = pb_maxr(w, x);
     return m * dur_s + PB_R(0.5) * pb_trans_time(law, M - m) * (M - m);
 }
 
@@ -226,7 +216,7 @@ static int no_dip_root(const nodip_ctx_t *n, pb_real_t *root, pb_real_t *tol)
     if (r >= PB_R(0.0)) {
         y = PB_SQRT(PB_R(2.0) * law->amean_deg_s2 * r);
         if (F > PB_R(0.0)) {
-            y = minr(y, PB_R(2.0) * r / F);
+            y = pb_minr(y, PB_R(2.0) * r / F);
         }
     } else {
         const pb_real_t disc = n->dur * n->dur + PB_R(2.0) * r / law->amean_deg_s2;
@@ -239,7 +229,7 @@ static int no_dip_root(const nodip_ctx_t *n, pb_real_t *root, pb_real_t *tol)
             if (!(slack > PB_R(0.0))) {
                 return 0;
             }
-            y = maxr(y, -r / slack);
+            y = pb_maxr(y, -r / slack);
         }
     }
     /* d_m's slope in x there: g'(y) is y / abar, F / 2 (whichever term
@@ -304,7 +294,7 @@ void pb_sync_stretch(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t s_deg, 
                      pb_real_t cap_deg_s)
 {
     const pb_real_t us = seg->us_deg_s, ue = seg->ue_deg_s, c = seg->c_deg_s;
-    const pb_real_t m = minr(us, ue), M = maxr(us, ue);
+    const pb_real_t m = pb_minr(us, ue), M = pb_maxr(us, ue);
     if (!(M - m > PB_R(0.0))) {
         return;
     }
@@ -324,11 +314,11 @@ void pb_sync_stretch(const pb_trans_law_t *law, pb_seg_t *seg, pb_real_t s_deg, 
     }
     const pb_real_t mid = PB_R(0.5) * dur_s * (us + ue);
     const pb_real_t rest =
-        minr(maxr(PB_R(2.0) * PB_FABS(s_deg - mid) / (M - m), PB_R(0.0)), dur_s - tt);
+        pb_minr(pb_maxr(PB_R(2.0) * PB_FABS(s_deg - mid) / (M - m), PB_R(0.0)), dur_s - tt);
     const int at_us = (s_deg > mid) == (us > ue);
     seg->c_deg_s = ue;
     seg->ta_s = at_us ? rest : PB_R(0.0);
-    seg->t1_s = maxr(dur_s - rest, tt); /* never shorter than Tt, also after rounding */
+    seg->t1_s = pb_maxr(dur_s - rest, tt); /* never shorter than Tt, also after rounding */
     seg->tc_s = at_us ? PB_R(0.0) : rest;
     seg->t2_s = PB_R(0.0);
 }

@@ -15,7 +15,6 @@ static pb_real_t stop_dist(const pb_trans_law_t *law, pb_real_t u, pb_real_t cap
     return pb_trans_dist(law, u, cap_next) + pb_trans_dist(law, cap_next, PB_R(0.0));
 }
 
-static pb_real_t minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
 
 /// The largest u >= u0 with dtr(u0, u) = Tt(x) (2 u0 + x) / 2 <= s, x = u - u0
 /// (P2), in closed form: Tt(x) is the largest of x / abar, F and sqrt(K x)
@@ -37,7 +36,7 @@ static int rise_root(const pb_trans_law_t *law, pb_real_t u0, pb_real_t s, pb_re
         const pb_real_t two_as = PB_R(2.0) * law->amean_deg_s2 * s;
         x = two_as / (u0 + PB_SQRT(u0 * u0 + two_as));
         if (law->floor_s > PB_R(0.0)) {
-            x = minr(x, PB_R(2.0) * s / law->floor_s - PB_R(2.0) * u0);
+            x = pb_minr(x, PB_R(2.0) * s / law->floor_s - PB_R(2.0) * u0);
         }
         if (!(x > PB_R(0.0))) {
             x = PB_R(0.0);
@@ -63,7 +62,7 @@ static int stop_root(const pb_trans_law_t *law, pb_real_t capn, pb_real_t s, pb_
     const int found = (rest >= PB_R(0.0)) ? rise_root(law, capn, rest, u)
                                           : rise_root(law, PB_R(0.0), s, u);
     if (found) {
-        *u = minr(*u, top);
+        *u = pb_minr(*u, top);
     }
     return found;
 }
@@ -141,7 +140,7 @@ pb_real_t pb_via_reach(const pb_trans_law_t *law, pb_real_t u_prev, pb_real_t s_
             root = pb_root(reach_slope, &x, s_deg, u_prev, cap, kinks,
                            pb_trans_kinks(law, u_prev, kinks));
         }
-        return pb_bisect_replay_lo(reachable, &x, u_prev, cap, VIA_STEPS, minr(root, cap));
+        return pb_bisect_replay_lo(reachable, &x, u_prev, cap, VIA_STEPS, pb_minr(root, cap));
     }
     return pb_bisect_keep_lo(reachable, &x, PB_R(0.0), cap, VIA_STEPS);
 }

@@ -52,4 +52,13 @@ typedef double pb_real_t;
 #define PB_TICK_REL PB_R(0.0)
 #endif
 
+/// The small helpers every core file uses, once (inline: no call on the tick).
+static inline pb_real_t pb_minr(pb_real_t a, pb_real_t b) { return a < b ? a : b; }
+static inline pb_real_t pb_maxr(pb_real_t a, pb_real_t b) { return a > b ? a : b; }
+/// -1, 0 or +1: the direction of a move.
+static inline pb_real_t pb_sign(pb_real_t x)
+{
+    return (x > PB_R(0.0)) ? PB_R(1.0) : ((x < PB_R(0.0)) ? PB_R(-1.0) : PB_R(0.0));
+}
+
 #endif

@@ -4,7 +4,7 @@
 /// disjoint range, so a code says where it came from whatever path it took
 /// up, and no negative value means two things:
 ///
-///   -1  .. -15   core (planner.h: PB_ERR_ARG .. PB_ERR_LATE)
+///   -1  .. -15   core (core_error.h: PB_ERR_ARG .. PB_ERR_LATE)
 ///   -16 .. -31   port (port.h: what can_send/can_recv return)
 ///   -32 .. -47   protocol glue (pb_proto.h)
 ///
@@ -14,13 +14,13 @@
 /// (docs/protocol.md section 8), never an error return: pb_proto_wp_feed
 /// returns PB_ERR_PROTO_REJECT and the Reason in its REJECT struct.
 ///
-/// The core's codes stay in planner.h (the core's header is its
-/// specification, and the core is edited elsewhere); this header includes it
-/// and checks at compile time that they lie in the core's range.
+/// The core's codes are in core_error.h (the core's own header, which every
+/// core file includes); this header includes it and checks at compile time
+/// that they lie in the core's range.
 #ifndef PARABLEND_PB_ERROR_H
 #define PARABLEND_PB_ERROR_H
 
-#include "parablend/planner.h"
+#include "parablend/core_error.h"
 
 enum {
     PB_ERR_CORE_FIRST = -1,   ///< PB_ERR_ARG
