@@ -86,6 +86,7 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
     /* The one reset of the stream state of both sides (the quick stop used
      * to repeat part of it: duplicate D3): all of it is pb_init's now. */
     pb_ho_init(&p->ho);
+    pb_sync_memo_init(&p->memo);
     p->wp_n = 0u;
     p->pushed = 0u;
     p->ended = 0u;
@@ -265,6 +266,7 @@ static int plan_slot(pb_planner_t *p, int see)
     c.vmax_deg_s = p->cfg.vmax_deg_s;
     c.dt_s = p->dt_s;
     c.rate_hz = p->cfg.rate_hz;
+    c.memo = &p->memo;
     c.known = (see == SEE_REST) ? 1u : (see == SEE_NEXT || have < 3u) ? 2u : 3u;
     c.q[0] = p->plan_q_deg;
     for (uint32_t i = 0u; i < c.known; i++) {

@@ -55,9 +55,34 @@ static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pr
     return in;
 }
 
+void pb_sync_memo_init(pb_sync_memo_t *m) { m->valid = 0u; }
+
+/// Whether the memo holds the stages at P_{k+lvl} (its key: both moves and
+/// targets, compared by value); else it is keyed to them (the caller then
+/// solves and stores the stages). 1 for a hit.
+static int memo_find(const pb_sync_ctx_t *c, int lvl, pb_sync_memo_t *m)
+{
+    int hit = m->valid;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t d0 = move_of(c, lvl, j), d1 = move_of(c, lvl + 1, j);
+        const pb_real_t c0 = c->cap[lvl][j], c1 = c->cap[lvl + 1][j];
+        hit = hit && m->d0_deg[j] == d0 && m->d1_deg[j] == d1 && m->cap0_deg_s[j] == c0 &&
+              m->cap1_deg_s[j] == c1;
+        m->d0_deg[j] = d0;
+        m->d1_deg[j] = d1;
+        m->cap0_deg_s[j] = c0;
+        m->cap1_deg_s[j] = c1;
+    }
+    m->valid = (uint8_t)hit; /* valid again once the stages are stored */
+    return hit;
+}
+
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
                   pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st)
 {
+    const int known = (uint32_t)lvl + 2u <= c->known;
+    pb_sync_memo_t *m = known ? c->memo : NULL;
+    const int hit = m != NULL && memo_find(c, lvl, m);
     int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         ue[j] = PB_R(0.0);
@@ -65,30 +90,47 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
         if (st != NULL) {
             st->stop_cap_deg_s[j] = st->free_deg_s[j] = PB_R(0.0);
         }
-        if ((uint32_t)lvl + 2u <= c->known) {
+        if (hit) {
+            pass[j] = m->pass[j];
+        } else if (known) {
             const pb_real_t sg = pb_sign(move_of(c, lvl, j));
             pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == pb_sign(move_of(c, lvl + 1, j)));
-            any |= pass[j];
         }
+        any |= pass[j];
     }
-    if (!any) {
-        return;
-    }
-    const pb_real_t t_next = next_lower_bound(c, lvl);
+    /* V1-V2 and V4 from the memo, or solved (and stored); V3 from us. */
+    const pb_real_t t_next = (any && !hit) ? next_lower_bound(c, lvl) : PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
         if (!pass[j]) {
             continue;
         }
         /* pb_via_speed, by its stages (via.h) */
         const pb_trans_law_t *law = &c->law[j];
-        const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
-        const pb_real_t u2 = pb_via_stop_cap(law, &in);
-        const pb_real_t u4 = pb_via_next_fit(law, &in, u2);
-        ue[j] = pb_via_reach(law, us[j], in.s_deg, u4);
+        const pb_real_t s = PB_FABS(move_of(c, lvl, j));
+        pb_real_t u2, u4;
+        if (hit) {
+            u2 = m->stop_cap_deg_s[j];
+            u4 = m->next_fit_deg_s[j];
+        } else {
+            const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+            u2 = pb_via_stop_cap(law, &in);
+            u4 = pb_via_next_fit(law, &in, u2);
+        }
+        ue[j] = pb_via_reach(law, us[j], s, u4);
         if (st != NULL) {
             st->stop_cap_deg_s[j] = u2;
-            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], in.s_deg, u2);
+            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], s, u2);
         }
+        if (m != NULL && !hit) {
+            m->stop_cap_deg_s[j] = u2;
+            m->next_fit_deg_s[j] = u4;
+        }
+    }
+    if (m != NULL && !hit) {
+        for (int j = 0; j < PB_JOINTS; j++) {
+            m->pass[j] = pass[j];
+        }
+        m->valid = 1u;
     }
 }
 

@@ -87,6 +87,7 @@
 #define PARABLEND_PLANNER_H
 
 #include "parablend/segment.h"
+#include "parablend/sync.h"
 #include "parablend/piece.h"
 #include "parablend/brake.h"
 #include "parablend/handoff.h"
@@ -158,6 +159,7 @@ typedef struct pb_planner {
     pb_real_t norm_v_deg_s[PB_JOINTS]; ///< end speed of nx's lookahead variant
     pb_real_t next_v_deg_s[PB_JOINTS]; ///< end speed of nx's variant that saw P_{k+1} only
     pb_plan_out_t out;                ///< the last segment planned (plan_slot)
+    pb_sync_memo_t memo;              ///< the via rule's stages last solved (sync.h)
     pb_brake_t brake[PB_JOINTS];      ///< quick stop: each joint's brake (posted, then frozen)
     uint8_t stop_wait;                ///< a stop posted, its answer not yet seen
     uint8_t qs_want;                  ///< a quick stop asked for, its brakes not yet taken

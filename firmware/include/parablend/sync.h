@@ -39,6 +39,29 @@
 
 #include "parablend/segment.h"
 
+/// The stages of the via rule at one waypoint that depend only on the two
+/// moves around it and their targets (via.h: pass, V1-V2's u2 and V4's
+/// u4 against next_lower_bound; not V3, which depends on the speed the
+/// move before is entered with). pb_sync_vias keeps the last it solved
+/// here, with those inputs as its key: the plan of M_k solves them at
+/// P_{k+1} (E, lvl 1), and the plan of M_{k+1} needs them at its own P_k
+/// (lvl 0) from the same inputs, so it takes them instead, the same bits.
+/// A key that differs in any input is solved again (a refused push, a
+/// stop, another stream). The caller owns it (pb_planner_t).
+typedef struct {
+    pb_real_t d0_deg[PB_JOINTS];      ///< key: the move before the waypoint (signed)
+    pb_real_t d1_deg[PB_JOINTS];      ///< key: the move after it (signed)
+    pb_real_t cap0_deg_s[PB_JOINTS];  ///< key: target of the move before
+    pb_real_t cap1_deg_s[PB_JOINTS];  ///< key: target of the move after
+    pb_real_t stop_cap_deg_s[PB_JOINTS]; ///< V1-V2 (pb_via_stop_cap)
+    pb_real_t next_fit_deg_s[PB_JOINTS]; ///< V4 (pb_via_next_fit) from it
+    uint8_t pass[PB_JOINTS];
+    uint8_t valid;                    ///< 0 after pb_sync_memo_init
+} pb_sync_memo_t;
+
+/// Empties a memo (pb_init).
+void pb_sync_memo_init(pb_sync_memo_t *m);
+
 /// What the planner knows of the segment it plans, M_k = q[0] -> q[1], and
 /// the waypoints after it.
 typedef struct {
@@ -49,6 +72,7 @@ typedef struct {
     uint32_t known;              ///< waypoints known from P_k on: 1 (to rest), 2 or 3
     const pb_real_t *q[4];       ///< start, P_k, P_{k+1}, P_{k+2}: q[i] valid for i <= known
     pb_real_t cap[3][PB_JOINTS]; ///< targets of M_k, M_{k+1}, M_{k+2} (valid as q)
+    pb_sync_memo_t *memo;        ///< pb_sync_vias' stages kept (NULL: none)
 } pb_sync_ctx_t;
 
 /// (R3) whole ticks covering dur_s: max(1, ceil(dur f - 1e-9 - dur f PB_TICK_REL)).
