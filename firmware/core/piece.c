@@ -108,7 +108,15 @@ static void prepare(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio, pb_
     const pb_seg_t *sg = &r->seg;
     pb_real_t b, s_base;
     seg_piece(sg, p, &b, &s_base);
-    (void)piece_start(sg, p, ratio, dt, &r->k, &r->f_s, &r->w0_s);
+    if (p == 0u) {
+        /* piece_start's answer for the segment's start, b = 0: k = 0,
+         * f = 0, w0 = 0 (pb_run_start, once per joint and segment) */
+        r->k = 0u;
+        r->f_s = PB_R(0.0);
+        r->w0_s = PB_R(0.0);
+    } else {
+        (void)piece_start(sg, p, ratio, dt, &r->k, &r->f_s, &r->w0_s);
+    }
     pb_real_t s0 = s_base, v0, a0 = PB_R(0.0), j0 = PB_R(0.0), sn = PB_R(0.0);
     const int first = p >= 1u && p <= 5u;
     const pb_real_t dur = first ? sg->t1_s : sg->t2_s;

@@ -297,6 +297,7 @@ static int plan_slot(pb_planner_t *p, int see)
         if (t > longest) {
             longest = t;
         }
+        stage.tmin_s[j] = t; /* pb_sync_ahead's Tmin of M_k where ue stays */
         any |= pass[j];
     }
 

@@ -116,7 +116,16 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
             u2 = pb_via_stop_cap(law, &in);
             u4 = pb_via_next_fit(law, &in, u2);
         }
-        ue[j] = pb_via_reach(law, us[j], s, u4);
+        /* V3 from the speed it was last solved from, if the same */
+        if (!(hit && us[j] == m->u_prev_deg_s[j])) {
+            ue[j] = pb_via_reach(law, us[j], s, u4);
+        } else {
+            ue[j] = m->reach_deg_s[j];
+        }
+        if (m != NULL) {
+            m->u_prev_deg_s[j] = us[j];
+            m->reach_deg_s[j] = ue[j];
+        }
         if (st != NULL) {
             st->stop_cap_deg_s[j] = u2;
             st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], s, u2);
@@ -135,15 +144,19 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
 }
 
 /// (R3) ticks of M_{k+lvl} with speeds us -> ue, and each joint's Tmin;
-/// *longest the largest Tmin. PB_OK or PB_ERR_INTERNAL.
+/// *longest the largest Tmin. A joint whose ue equals was[j] keeps the
+/// tm[j] it has (its Tmin for was[j], the same inputs; was NULL: none).
+/// PB_OK or PB_ERR_INTERNAL.
 static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
-                     const pb_real_t ue[PB_JOINTS], pb_real_t tm[PB_JOINTS], pb_real_t *n,
-                     pb_real_t *longest)
+                     const pb_real_t ue[PB_JOINTS], const pb_real_t *was, pb_real_t tm[PB_JOINTS],
+                     pb_real_t *n, pb_real_t *longest)
 {
     pb_real_t t = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
-        tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
-                                c->cap[lvl][j], NULL);
+        if (was == NULL || ue[j] != was[j]) {
+            tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
+                                    c->cap[lvl][j], NULL);
+        }
         if (tm[j] < PB_R(0.0)) {
             return PB_ERR_INTERNAL;
         }
@@ -164,7 +177,7 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
      * P_{k+1} from there, M_{k+1}'s ticks. */
     const pb_real_t *u2 = st->stop_cap_deg_s, *u0 = st->free_deg_s;
     pb_sync_vias(c, 1, u0, ue2, pass2, NULL);
-    if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
+    if (min_ticks(c, 1, u0, ue2, NULL, tm, &n2, &t2max) != 0) {
         return PB_ERR_INTERNAL;
     }
     const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
@@ -178,19 +191,25 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
             uv[j] = (u4 == u2[j]) ? u0[j] : pb_via_reach(&c->law[j], us[j], in.s_deg, u4);
         }
     }
-    if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+    /* M_k's Tmin with today's via speeds is the planner's (st->tmin_s). */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        tm[j] = st->tmin_s[j];
+    }
+    if (min_ticks(c, 0, us, uv, ue, tm, &n, &tmax) != 0) {
         return PB_ERR_INTERNAL;
     }
     /* (V4k) M_k keeps the duration today's via speeds give it. */
     const pb_real_t n_t = *n_ticks;
     if (n > n_t) {
         const pb_real_t t_keep = n_t * c->dt_s * (PB_R(1.0) + PB_EPS);
+        pb_real_t was[PB_JOINTS];
         for (int j = 0; j < PB_JOINTS; j++) {
+            was[j] = uv[j];
             if (pass[j] && tm[j] > t_keep) {
                 uv[j] = pb_maxr(uv[j], ue[j]);
             }
         }
-        if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+        if (min_ticks(c, 0, us, uv, was, tm, &n, &tmax) != 0) {
             return PB_ERR_INTERNAL;
         }
     }

@@ -45,7 +45,8 @@
 /// move before is entered with). pb_sync_vias keeps the last it solved
 /// here, with those inputs as its key: the plan of M_k solves them at
 /// P_{k+1} (E, lvl 1), and the plan of M_{k+1} needs them at its own P_k
-/// (lvl 0) from the same inputs, so it takes them instead, the same bits.
+/// (lvl 0) from the same inputs, so it takes them instead, the same bits;
+/// V3 too, if it enters the move before at the speed E assumed.
 /// A key that differs in any input is solved again (a refused push, a
 /// stop, another stream). The caller owns it (pb_planner_t).
 typedef struct {
@@ -55,6 +56,8 @@ typedef struct {
     pb_real_t cap1_deg_s[PB_JOINTS];  ///< key: target of the move after
     pb_real_t stop_cap_deg_s[PB_JOINTS]; ///< V1-V2 (pb_via_stop_cap)
     pb_real_t next_fit_deg_s[PB_JOINTS]; ///< V4 (pb_via_next_fit) from it
+    pb_real_t u_prev_deg_s[PB_JOINTS];   ///< the speed V3 was last solved from
+    pb_real_t reach_deg_s[PB_JOINTS];    ///< V3 (pb_via_reach) of V4 from it
     uint8_t pass[PB_JOINTS];
     uint8_t valid;                    ///< 0 after pb_sync_memo_init
 } pb_sync_memo_t;
@@ -84,6 +87,7 @@ pb_real_t pb_sync_ticks(uint32_t rate_hz, pb_real_t dur_s);
 typedef struct {
     pb_real_t stop_cap_deg_s[PB_JOINTS];
     pb_real_t free_deg_s[PB_JOINTS];
+    pb_real_t tmin_s[PB_JOINTS]; ///< Tmin of M_k with today's via speeds (the caller's, R3)
 } pb_sync_stage_t;
 
 /// Today's via speeds (V1-V4, via.h) at P_{k+lvl} of the joints that pass it,
@@ -96,7 +100,8 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
 
 /// E, V4', V4k and V5 for M_k (known == 3, or 2 with the stream ended
 /// after P_{k+1}): from today's via speeds ue (pb_sync_vias lvl 0, which
-/// kept its stages in st) and the ticks *n_ticks they give, the chosen ones
+/// kept its stages in st; st->tmin_s the caller's pb_seg_min_time of each
+/// joint with them) and the ticks *n_ticks they give, the chosen ones
 /// in ue and their ticks in *n_ticks. PB_OK (0), or PB_ERR_INTERNAL (-6) if
 /// a Tmin fails.
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
