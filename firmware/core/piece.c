@@ -83,13 +83,21 @@ static uint32_t piece_start(const pb_seg_t *sg, uint32_t p, pb_real_t ratio, pb_
 {
     pb_real_t b, s;
     seg_piece(sg, p, &b, &s);
-    split_ticks(b, dt, k, f);
     *w0 = PB_R(0.0);
     if (p >= 1u && p <= 5u) {
         *w0 = sub_start(p - 1u, ratio, sg->t1_s);
     } else if (p >= 7u) {
         *w0 = sub_start(p - 7u, ratio, sg->t2_s);
     }
+    if (b == PB_R(0.0) && *w0 == PB_R(0.0)) {
+        /* A piece at the segment's start (piece 0, and the first
+         * transition's when there is no cruise before it): what
+         * split_ticks and first_tick give there, k = 0, f = b, tick 0. */
+        *k = 0u;
+        *f = b;
+        return 0u;
+    }
+    split_ticks(b, dt, k, f);
     return first_tick(*k, *f, *w0, dt);
 }
 
@@ -109,8 +117,8 @@ static void prepare(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio, pb_
     pb_real_t b, s_base;
     seg_piece(sg, p, &b, &s_base);
     if (p == 0u) {
-        /* piece_start's answer for the segment's start, b = 0: k = 0,
-         * f = 0, w0 = 0 (pb_run_start, once per joint and segment) */
+        /* the segment's start (pb_run_start, once per joint and segment):
+         * piece_start's answer at b = 0, w0 = 0 without its steps */
         r->k = 0u;
         r->f_s = PB_R(0.0);
         r->w0_s = PB_R(0.0);
