@@ -110,21 +110,13 @@ static uint32_t next_start(const pb_seg_t *sg, uint32_t p, pb_real_t ratio, pb_r
                                               : UINT32_MAX;
 }
 
-/// Prepares piece p, which ends where piece p + 1 starts, on tick `next`.
-static void prepare(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio, pb_real_t dt)
+/// Prepares piece p, which ends where piece p + 1 starts, on tick `next`,
+/// from the origin (r->k, r->f_s, r->w0_s) piece_start gave it.
+static void prepare_at(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio)
 {
     const pb_seg_t *sg = &r->seg;
     pb_real_t b, s_base;
     seg_piece(sg, p, &b, &s_base);
-    if (p == 0u) {
-        /* the segment's start (pb_run_start, once per joint and segment):
-         * piece_start's answer at b = 0, w0 = 0 without its steps */
-        r->k = 0u;
-        r->f_s = PB_R(0.0);
-        r->w0_s = PB_R(0.0);
-    } else {
-        (void)piece_start(sg, p, ratio, dt, &r->k, &r->f_s, &r->w0_s);
-    }
     pb_real_t s0 = s_base, v0, a0 = PB_R(0.0), j0 = PB_R(0.0), sn = PB_R(0.0);
     const int first = p >= 1u && p <= 5u;
     const pb_real_t dur = first ? sg->t1_s : sg->t2_s;
@@ -165,17 +157,31 @@ static void prepare(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio, pb_
     r->next_tick = next;
 }
 
+/// Prepares piece p (prepare_at) from its own start (piece_start).
+static void prepare(pb_run_t *r, uint32_t p, uint32_t next, pb_real_t ratio, pb_real_t dt)
+{
+    (void)piece_start(&r->seg, p, ratio, dt, &r->k, &r->f_s, &r->w0_s);
+    prepare_at(r, p, next, ratio);
+}
+
 void pb_run_start(pb_run_t *r, const pb_seg_t *seg, pb_real_t q0_deg, pb_real_t ratio,
                   pb_real_t dt_s)
 {
     r->seg = *seg;
     r->q0_deg = q0_deg;
-    prepare(r, 0u, next_start(seg, 0u, ratio, dt_s), ratio, dt_s);
+    /* piece 0 starts with the segment: piece_start's k = 0, f = 0, w0 = 0 */
+    r->k = 0u;
+    r->f_s = PB_R(0.0);
+    r->w0_s = PB_R(0.0);
+    prepare_at(r, 0u, next_start(seg, 0u, ratio, dt_s), ratio);
 }
 
 /// Moves to the last piece that has started by `tick` (at most
 /// PB_RUN_PIECES - 1 over a whole segment; the pieces passed over, shorter
 /// than a tick, are not prepared) and prepares it.
+#if defined(__GNUC__)
+__attribute__((noinline)) /* out of pb_run_ticks' loop, which runs every tick */
+#endif
 static void advance(pb_run_t *r, uint32_t tick, pb_real_t ratio, pb_real_t dt_s)
 {
     uint32_t p = r->piece, next = r->next_tick;
