@@ -290,7 +290,7 @@ static int plan_slot(pb_planner_t *p, int see)
     pb_sync_vias(&c, 0, us, ue, pass, (see == SEE_AHEAD) ? &stage : NULL); /* (R2) V1-V4 */
     pb_real_t longest = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], c.cap[0][j], NULL);
+        const pb_real_t t = pb_sync_min_time(&c, j, us[j], ue[j]); /* (R3) */
         if (t < PB_R(0.0)) {
             return PB_ERR_INTERNAL;
         }

@@ -55,7 +55,13 @@ static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pr
     return in;
 }
 
-void pb_sync_memo_init(pb_sync_memo_t *m) { m->valid = 0u; }
+void pb_sync_memo_init(pb_sync_memo_t *m)
+{
+    m->valid = 0u;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        m->tm_us_deg_s[j] = PB_R(-1.0); /* no speed: no Tmin kept */
+    }
+}
 
 /// Whether the memo holds the stages at P_{k+lvl} (its key: both moves and
 /// targets, compared by value); else it is keyed to them (the caller then
@@ -143,6 +149,34 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
     }
 }
 
+/// pb_seg_min_time of joint j over M_{k+lvl} from us to ue: the memo's if
+/// it holds these inputs, else solved, and kept if `keep` (E's, M_{k+1},
+/// which the next segment's plan asks for again as its M_k).
+static pb_real_t tmin_of(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t us, pb_real_t ue,
+                         int keep)
+{
+    const pb_real_t s = PB_FABS(move_of(c, lvl, j)), cap = c->cap[lvl][j];
+    pb_sync_memo_t *m = c->memo;
+    if (m != NULL && m->tm_us_deg_s[j] == us && m->tm_ue_deg_s[j] == ue &&
+        m->tm_dist_deg[j] == s && m->tm_cap_deg_s[j] == cap) {
+        return m->tm_time_s[j];
+    }
+    const pb_real_t t = pb_seg_min_time(&c->law[j], us, ue, s, cap, NULL);
+    if (m != NULL && keep) {
+        m->tm_us_deg_s[j] = us;
+        m->tm_ue_deg_s[j] = ue;
+        m->tm_dist_deg[j] = s;
+        m->tm_cap_deg_s[j] = cap;
+        m->tm_time_s[j] = t;
+    }
+    return t;
+}
+
+pb_real_t pb_sync_min_time(const pb_sync_ctx_t *c, int j, pb_real_t us, pb_real_t ue)
+{
+    return tmin_of(c, 0, j, us, ue, 0);
+}
+
 /// (R3) ticks of M_{k+lvl} with speeds us -> ue, and each joint's Tmin;
 /// *longest the largest Tmin. A joint whose ue equals was[j] keeps the
 /// tm[j] it has (its Tmin for was[j], the same inputs; was NULL: none).
@@ -154,8 +188,7 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
     pb_real_t t = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
         if (was == NULL || ue[j] != was[j]) {
-            tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
-                                    c->cap[lvl][j], NULL);
+            tm[j] = tmin_of(c, lvl, j, us[j], ue[j], lvl == 1);
         }
         if (tm[j] < PB_R(0.0)) {
             return PB_ERR_INTERNAL;

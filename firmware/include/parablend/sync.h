@@ -46,7 +46,8 @@
 /// here, with those inputs as its key: the plan of M_k solves them at
 /// P_{k+1} (E, lvl 1), and the plan of M_{k+1} needs them at its own P_k
 /// (lvl 0) from the same inputs, so it takes them instead, the same bits;
-/// V3 too, if it enters the move before at the speed E assumed.
+/// V3 too, if it enters the move before at the speed E assumed, and E's
+/// Tmin of the move after, if the plan asks for it with the same speeds.
 /// A key that differs in any input is solved again (a refused push, a
 /// stop, another stream). The caller owns it (pb_planner_t).
 typedef struct {
@@ -58,6 +59,11 @@ typedef struct {
     pb_real_t next_fit_deg_s[PB_JOINTS]; ///< V4 (pb_via_next_fit) from it
     pb_real_t u_prev_deg_s[PB_JOINTS];   ///< the speed V3 was last solved from
     pb_real_t reach_deg_s[PB_JOINTS];    ///< V3 (pb_via_reach) of V4 from it
+    pb_real_t tm_us_deg_s[PB_JOINTS];    ///< E's Tmin of the move after: from this speed,
+    pb_real_t tm_ue_deg_s[PB_JOINTS];    ///< to this one,
+    pb_real_t tm_dist_deg[PB_JOINTS];    ///< over this distance,
+    pb_real_t tm_cap_deg_s[PB_JOINTS];   ///< with this target:
+    pb_real_t tm_time_s[PB_JOINTS];      ///< pb_seg_min_time (pb_sync_min_time)
     uint8_t pass[PB_JOINTS];
     uint8_t valid;                    ///< 0 after pb_sync_memo_init
 } pb_sync_memo_t;
@@ -97,6 +103,10 @@ typedef struct {
 /// pb_sync_ahead (NULL: not kept).
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
                   pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st);
+
+/// (R3) pb_seg_min_time of joint j over M_k from us to ue, taken from the
+/// memo where E solved it with the same inputs (c->memo, pb_sync_memo_t).
+pb_real_t pb_sync_min_time(const pb_sync_ctx_t *c, int j, pb_real_t us, pb_real_t ue);
 
 /// E, V4', V4k and V5 for M_k (known == 3, or 2 with the stream ended
 /// after P_{k+1}): from today's via speeds ue (pb_sync_vias lvl 0, which
