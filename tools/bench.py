@@ -302,6 +302,15 @@ def main():
     at = "waypoint" if pl[1] == "push" else "before tick" if pl[1] == "service" else "at tick"
     print("worst single planning call (push, service, end, stop): %d instructions "
           "(pb_%s, case %d, %s %d)" % (pl[0], pl[1], pl[2], at, pl[3]))
+    # The bounded-work guarantee (planner.h: every call plans at most one
+    # segment, every search bounded) as a number: the largest cost of one
+    # call, each candidate measured on its own, not a mean and not an
+    # estimate; over this suite, so a worst case measured, not proven for
+    # every input.
+    print("bounded work, measured worst case: no single planning call took more than %d "
+          "instructions and no single pb_tick more than %d (callgrind, host double build, each "
+          "call on its own, over the %d cases of the suite, seed %d)"
+          % (pl[0], t[0], w["cases"], w["seed"]))
 
     # Issue 10: the figures before the closed-form solvers and the per-piece
     # ticks (callgrind, host double build, commit 8939881; the random path's
