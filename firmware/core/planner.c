@@ -86,6 +86,7 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
     /* The one reset of the stream state of both sides (the quick stop used
      * to repeat part of it: duplicate D3): all of it is pb_init's now. */
     pb_ho_init(&p->ho);
+    pb_sync_memo_init(&p->memo);
     p->wp_n = 0u;
     p->pushed = 0u;
     p->ended = 0u;
@@ -265,6 +266,7 @@ static int plan_slot(pb_planner_t *p, int see)
     c.vmax_deg_s = p->cfg.vmax_deg_s;
     c.dt_s = p->dt_s;
     c.rate_hz = p->cfg.rate_hz;
+    c.memo = &p->memo;
     c.known = (see == SEE_REST) ? 1u : (see == SEE_NEXT || have < 3u) ? 2u : 3u;
     c.q[0] = p->plan_q_deg;
     for (uint32_t i = 0u; i < c.known; i++) {
@@ -288,13 +290,14 @@ static int plan_slot(pb_planner_t *p, int see)
     pb_sync_vias(&c, 0, us, ue, pass, (see == SEE_AHEAD) ? &stage : NULL); /* (R2) V1-V4 */
     pb_real_t longest = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], c.cap[0][j], NULL);
+        const pb_real_t t = pb_sync_min_time(&c, j, us[j], ue[j]); /* (R3) */
         if (t < PB_R(0.0)) {
             return PB_ERR_INTERNAL;
         }
         if (t > longest) {
             longest = t;
         }
+        stage.tmin_s[j] = t; /* pb_sync_ahead's Tmin of M_k where ue stays */
         any |= pass[j];
     }
 

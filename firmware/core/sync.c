@@ -55,9 +55,40 @@ static pb_via_in_t via_in(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t u_pr
     return in;
 }
 
+void pb_sync_memo_init(pb_sync_memo_t *m)
+{
+    m->valid = 0u;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        m->tm_us_deg_s[j] = PB_R(-1.0); /* no speed: no Tmin kept */
+    }
+}
+
+/// Whether the memo holds the stages at P_{k+lvl} (its key: both moves and
+/// targets, compared by value); else it is keyed to them (the caller then
+/// solves and stores the stages). 1 for a hit.
+static int memo_find(const pb_sync_ctx_t *c, int lvl, pb_sync_memo_t *m)
+{
+    int hit = m->valid;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const pb_real_t d0 = move_of(c, lvl, j), d1 = move_of(c, lvl + 1, j);
+        const pb_real_t c0 = c->cap[lvl][j], c1 = c->cap[lvl + 1][j];
+        hit = hit && m->d0_deg[j] == d0 && m->d1_deg[j] == d1 && m->cap0_deg_s[j] == c0 &&
+              m->cap1_deg_s[j] == c1;
+        m->d0_deg[j] = d0;
+        m->d1_deg[j] = d1;
+        m->cap0_deg_s[j] = c0;
+        m->cap1_deg_s[j] = c1;
+    }
+    m->valid = (uint8_t)hit; /* valid again once the stages are stored */
+    return hit;
+}
+
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
                   pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st)
 {
+    const int known = (uint32_t)lvl + 2u <= c->known;
+    pb_sync_memo_t *m = known ? c->memo : NULL;
+    const int hit = m != NULL && memo_find(c, lvl, m);
     int any = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         ue[j] = PB_R(0.0);
@@ -65,43 +96,100 @@ void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS]
         if (st != NULL) {
             st->stop_cap_deg_s[j] = st->free_deg_s[j] = PB_R(0.0);
         }
-        if ((uint32_t)lvl + 2u <= c->known) {
+        if (hit) {
+            pass[j] = m->pass[j];
+        } else if (known) {
             const pb_real_t sg = pb_sign(move_of(c, lvl, j));
             pass[j] = (uint8_t)(sg != PB_R(0.0) && sg == pb_sign(move_of(c, lvl + 1, j)));
-            any |= pass[j];
         }
+        any |= pass[j];
     }
-    if (!any) {
-        return;
-    }
-    const pb_real_t t_next = next_lower_bound(c, lvl);
+    /* V1-V2 and V4 from the memo, or solved (and stored); V3 from us. */
+    const pb_real_t t_next = (any && !hit) ? next_lower_bound(c, lvl) : PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
         if (!pass[j]) {
             continue;
         }
         /* pb_via_speed, by its stages (via.h) */
         const pb_trans_law_t *law = &c->law[j];
-        const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
-        const pb_real_t u2 = pb_via_stop_cap(law, &in);
-        const pb_real_t u4 = pb_via_next_fit(law, &in, u2);
-        ue[j] = pb_via_reach(law, us[j], in.s_deg, u4);
+        const pb_real_t s = PB_FABS(move_of(c, lvl, j));
+        pb_real_t u2, u4;
+        if (hit) {
+            u2 = m->stop_cap_deg_s[j];
+            u4 = m->next_fit_deg_s[j];
+        } else {
+            const pb_via_in_t in = via_in(c, lvl, j, us[j], t_next, c->cap[lvl + 1][j]);
+            u2 = pb_via_stop_cap(law, &in);
+            u4 = pb_via_next_fit(law, &in, u2);
+        }
+        /* V3 from the speed it was last solved from, if the same */
+        if (!(hit && us[j] == m->u_prev_deg_s[j])) {
+            ue[j] = pb_via_reach(law, us[j], s, u4);
+        } else {
+            ue[j] = m->reach_deg_s[j];
+        }
+        if (m != NULL) {
+            m->u_prev_deg_s[j] = us[j];
+            m->reach_deg_s[j] = ue[j];
+        }
         if (st != NULL) {
             st->stop_cap_deg_s[j] = u2;
-            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], in.s_deg, u2);
+            st->free_deg_s[j] = (u4 == u2) ? ue[j] : pb_via_reach(law, us[j], s, u2);
         }
+        if (m != NULL && !hit) {
+            m->stop_cap_deg_s[j] = u2;
+            m->next_fit_deg_s[j] = u4;
+        }
+    }
+    if (m != NULL && !hit) {
+        for (int j = 0; j < PB_JOINTS; j++) {
+            m->pass[j] = pass[j];
+        }
+        m->valid = 1u;
     }
 }
 
+/// pb_seg_min_time of joint j over M_{k+lvl} from us to ue: the memo's if
+/// it holds these inputs, else solved, and kept if `keep` (E's, M_{k+1},
+/// which the next segment's plan asks for again as its M_k).
+static pb_real_t tmin_of(const pb_sync_ctx_t *c, int lvl, int j, pb_real_t us, pb_real_t ue,
+                         int keep)
+{
+    const pb_real_t s = PB_FABS(move_of(c, lvl, j)), cap = c->cap[lvl][j];
+    pb_sync_memo_t *m = c->memo;
+    if (m != NULL && m->tm_us_deg_s[j] == us && m->tm_ue_deg_s[j] == ue &&
+        m->tm_dist_deg[j] == s && m->tm_cap_deg_s[j] == cap) {
+        return m->tm_time_s[j];
+    }
+    const pb_real_t t = pb_seg_min_time(&c->law[j], us, ue, s, cap, NULL);
+    if (m != NULL && keep) {
+        m->tm_us_deg_s[j] = us;
+        m->tm_ue_deg_s[j] = ue;
+        m->tm_dist_deg[j] = s;
+        m->tm_cap_deg_s[j] = cap;
+        m->tm_time_s[j] = t;
+    }
+    return t;
+}
+
+pb_real_t pb_sync_min_time(const pb_sync_ctx_t *c, int j, pb_real_t us, pb_real_t ue)
+{
+    return tmin_of(c, 0, j, us, ue, 0);
+}
+
 /// (R3) ticks of M_{k+lvl} with speeds us -> ue, and each joint's Tmin;
-/// *longest the largest Tmin. PB_OK or PB_ERR_INTERNAL.
+/// *longest the largest Tmin. A joint whose ue equals was[j] keeps the
+/// tm[j] it has (its Tmin for was[j], the same inputs; was NULL: none).
+/// PB_OK or PB_ERR_INTERNAL.
 static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
-                     const pb_real_t ue[PB_JOINTS], pb_real_t tm[PB_JOINTS], pb_real_t *n,
-                     pb_real_t *longest)
+                     const pb_real_t ue[PB_JOINTS], const pb_real_t *was, pb_real_t tm[PB_JOINTS],
+                     pb_real_t *n, pb_real_t *longest)
 {
     pb_real_t t = PB_R(0.0);
     for (int j = 0; j < PB_JOINTS; j++) {
-        tm[j] = pb_seg_min_time(&c->law[j], us[j], ue[j], PB_FABS(move_of(c, lvl, j)),
-                                c->cap[lvl][j], NULL);
+        if (was == NULL || ue[j] != was[j]) {
+            tm[j] = tmin_of(c, lvl, j, us[j], ue[j], lvl == 1);
+        }
         if (tm[j] < PB_R(0.0)) {
             return PB_ERR_INTERNAL;
         }
@@ -122,7 +210,7 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
      * P_{k+1} from there, M_{k+1}'s ticks. */
     const pb_real_t *u2 = st->stop_cap_deg_s, *u0 = st->free_deg_s;
     pb_sync_vias(c, 1, u0, ue2, pass2, NULL);
-    if (min_ticks(c, 1, u0, ue2, tm, &n2, &t2max) != 0) {
+    if (min_ticks(c, 1, u0, ue2, NULL, tm, &n2, &t2max) != 0) {
         return PB_ERR_INTERNAL;
     }
     const pb_real_t T2 = (t2max > PB_R(0.0)) ? n2 * c->dt_s : PB_R(0.0);
@@ -136,19 +224,25 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
             uv[j] = (u4 == u2[j]) ? u0[j] : pb_via_reach(&c->law[j], us[j], in.s_deg, u4);
         }
     }
-    if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+    /* M_k's Tmin with today's via speeds is the planner's (st->tmin_s). */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        tm[j] = st->tmin_s[j];
+    }
+    if (min_ticks(c, 0, us, uv, ue, tm, &n, &tmax) != 0) {
         return PB_ERR_INTERNAL;
     }
     /* (V4k) M_k keeps the duration today's via speeds give it. */
     const pb_real_t n_t = *n_ticks;
     if (n > n_t) {
         const pb_real_t t_keep = n_t * c->dt_s * (PB_R(1.0) + PB_EPS);
+        pb_real_t was[PB_JOINTS];
         for (int j = 0; j < PB_JOINTS; j++) {
+            was[j] = uv[j];
             if (pass[j] && tm[j] > t_keep) {
                 uv[j] = pb_maxr(uv[j], ue[j]);
             }
         }
-        if (min_ticks(c, 0, us, uv, tm, &n, &tmax) != 0) {
+        if (min_ticks(c, 0, us, uv, was, tm, &n, &tmax) != 0) {
             return PB_ERR_INTERNAL;
         }
     }

@@ -39,6 +39,38 @@
 
 #include "parablend/segment.h"
 
+/// The stages of the via rule at one waypoint that depend only on the two
+/// moves around it and their targets (via.h: pass, V1-V2's u2 and V4's
+/// u4 against next_lower_bound; not V3, which depends on the speed the
+/// move before is entered with). pb_sync_vias keeps the last it solved
+/// here, with those inputs as its key: the plan of M_k solves them at
+/// P_{k+1} (E, lvl 1), and the plan of M_{k+1} needs them at its own P_k
+/// (lvl 0) from the same inputs, so it takes them instead, the same bits;
+/// V3 too, if it enters the move before at the speed E assumed, and E's
+/// Tmin of the move after, if the plan asks for it with the same speeds.
+/// A key that differs in any input is solved again (a refused push, a
+/// stop, another stream). The caller owns it (pb_planner_t).
+typedef struct {
+    pb_real_t d0_deg[PB_JOINTS];      ///< key: the move before the waypoint (signed)
+    pb_real_t d1_deg[PB_JOINTS];      ///< key: the move after it (signed)
+    pb_real_t cap0_deg_s[PB_JOINTS];  ///< key: target of the move before
+    pb_real_t cap1_deg_s[PB_JOINTS];  ///< key: target of the move after
+    pb_real_t stop_cap_deg_s[PB_JOINTS]; ///< V1-V2 (pb_via_stop_cap)
+    pb_real_t next_fit_deg_s[PB_JOINTS]; ///< V4 (pb_via_next_fit) from it
+    pb_real_t u_prev_deg_s[PB_JOINTS];   ///< the speed V3 was last solved from
+    pb_real_t reach_deg_s[PB_JOINTS];    ///< V3 (pb_via_reach) of V4 from it
+    pb_real_t tm_us_deg_s[PB_JOINTS];    ///< E's Tmin of the move after: from this speed,
+    pb_real_t tm_ue_deg_s[PB_JOINTS];    ///< to this one,
+    pb_real_t tm_dist_deg[PB_JOINTS];    ///< over this distance,
+    pb_real_t tm_cap_deg_s[PB_JOINTS];   ///< with this target:
+    pb_real_t tm_time_s[PB_JOINTS];      ///< pb_seg_min_time (pb_sync_min_time)
+    uint8_t pass[PB_JOINTS];
+    uint8_t valid;                    ///< 0 after pb_sync_memo_init
+} pb_sync_memo_t;
+
+/// Empties a memo (pb_init).
+void pb_sync_memo_init(pb_sync_memo_t *m);
+
 /// What the planner knows of the segment it plans, M_k = q[0] -> q[1], and
 /// the waypoints after it.
 typedef struct {
@@ -49,6 +81,7 @@ typedef struct {
     uint32_t known;              ///< waypoints known from P_k on: 1 (to rest), 2 or 3
     const pb_real_t *q[4];       ///< start, P_k, P_{k+1}, P_{k+2}: q[i] valid for i <= known
     pb_real_t cap[3][PB_JOINTS]; ///< targets of M_k, M_{k+1}, M_{k+2} (valid as q)
+    pb_sync_memo_t *memo;        ///< pb_sync_vias' stages kept (NULL: none)
 } pb_sync_ctx_t;
 
 /// (R3) whole ticks covering dur_s: max(1, ceil(dur f - 1e-9 - dur f PB_TICK_REL)).
@@ -60,6 +93,7 @@ pb_real_t pb_sync_ticks(uint32_t rate_hz, pb_real_t dur_s);
 typedef struct {
     pb_real_t stop_cap_deg_s[PB_JOINTS];
     pb_real_t free_deg_s[PB_JOINTS];
+    pb_real_t tmin_s[PB_JOINTS]; ///< Tmin of M_k with today's via speeds (the caller's, R3)
 } pb_sync_stage_t;
 
 /// Today's via speeds (V1-V4, via.h) at P_{k+lvl} of the joints that pass it,
@@ -70,9 +104,14 @@ typedef struct {
 void pb_sync_vias(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOINTS],
                   pb_real_t ue[PB_JOINTS], uint8_t pass[PB_JOINTS], pb_sync_stage_t *st);
 
+/// (R3) pb_seg_min_time of joint j over M_k from us to ue, taken from the
+/// memo where E solved it with the same inputs (c->memo, pb_sync_memo_t).
+pb_real_t pb_sync_min_time(const pb_sync_ctx_t *c, int j, pb_real_t us, pb_real_t ue);
+
 /// E, V4', V4k and V5 for M_k (known == 3, or 2 with the stream ended
 /// after P_{k+1}): from today's via speeds ue (pb_sync_vias lvl 0, which
-/// kept its stages in st) and the ticks *n_ticks they give, the chosen ones
+/// kept its stages in st; st->tmin_s the caller's pb_seg_min_time of each
+/// joint with them) and the ticks *n_ticks they give, the chosen ones
 /// in ue and their ticks in *n_ticks. PB_OK (0), or PB_ERR_INTERNAL (-6) if
 /// a Tmin fails.
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
