@@ -4,7 +4,7 @@
 Same interface and output format as the C tool build/host/parablend-plan::
 
     python -m parablend plan [--vmax V|V1,..,VN] [--amax ..] [--jmax ..]
-        [--ratio R] [--rate HZ] [--min-ramp-ticks N] [-o OUT] WAYPOINTS.csv
+        [--ratio R] [--rate HZ] [--min-ramp-ticks N] [--tolerance DEG] [-o OUT] WAYPOINTS.csv
 
 Input: the waypoint CSV of docs/csv.md (host/parablend/waypoint_csv.py):
 a header naming the columns q1..qN (N is the number of q columns; the C
@@ -30,6 +30,7 @@ from ..io.outfile import open_output, resolve
 from ..io.waypoint_csv import InputError, parse_number, read_waypoint_arrays
 from . import PlanError, plan_stream
 from .config import make_config
+from .tolerance import plan_tolerance
 
 __all__ = ["main", "run"]
 
@@ -38,9 +39,10 @@ DEFAULTS = {"vmax": "10", "amax": "20", "jmax": "0"}
 
 USAGE = (
     f"usage: {PROG} [--vmax V[,V..]] [--amax A[,..]] [--jmax J[,..]] [--ratio R]\n"
-    "       [--rate HZ] [--min-ramp-ticks N] [-o OUT.csv] WAYPOINTS.csv\n"
+    "       [--rate HZ] [--min-ramp-ticks N] [--tolerance DEG] [-o OUT.csv] WAYPOINTS.csv\n"
     "  limits are deg/s, deg/s^2, deg/s^3: one value for every joint or one per joint;\n"
-    "  defaults: vmax 10, amax 20, jmax 0 (none), ratio 0.8, rate 1000, min-ramp-ticks 4\n"
+    "  defaults: vmax 10, amax 20, jmax 0 (none), ratio 0.8, rate 1000, min-ramp-ticks 4,\n"
+    "  tolerance 0 (every waypoint exact; DEG > 0: passed within DEG of the polyline)\n"
 )
 
 
@@ -62,7 +64,7 @@ def parse_list(opt, text):
 
 def parse_args(argv):
     opts = {"vmax": None, "amax": None, "jmax": None, "ratio": 0.8, "rate": 1000,
-            "min_ramp_ticks": 4, "output": None, "path": None}
+            "min_ramp_ticks": 4, "tolerance": 0.0, "output": None, "path": None}
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -80,6 +82,11 @@ def parse_args(argv):
                 if x is None:
                     raise UsageError(f"--ratio: not a number: '{v}'")
                 opts["ratio"] = x
+            elif a == "--tolerance":
+                x = parse_number(v.strip(" \t"))
+                if x is None or not (math.isfinite(x) and x >= 0):
+                    raise UsageError(f"--tolerance: need a number >= 0 (deg): '{v}'")
+                opts["tolerance"] = x
             elif a in ("--rate", "--min-ramp-ticks"):
                 x = parse_number(v.strip(" \t"))
                 if x is None or x < 0 or x > 1e6 or math.floor(x) != x:
@@ -145,9 +152,23 @@ def write_ticks(f, blocks, n, rate):
 
 
 def _plan(opts, lim, q, speeds, ticks):
+    if opts["tolerance"] > 0:
+        return _plan_tolerance(opts, lim, q, speeds, ticks)
     return plan_stream(q, speeds, vmax=lim["vmax"], amax=lim["amax"], jmax=lim["jmax"],
                        ratio=opts["ratio"], rate_hz=opts["rate"],
                        min_ramp_ticks=opts["min_ramp_ticks"], ticks=ticks)
+
+
+def _plan_tolerance(opts, lim, q, speeds, ticks):
+    """reference.tolerance's trajectory as plan_stream's blocks: the start
+    row, then every other tick in one block (``ticks=False``: planned, the
+    tick count of the whole)."""
+    cfg = make_config(q.shape[1], lim["vmax"], lim["amax"], lim["jmax"], opts["ratio"], opts["rate"],
+                      opts["min_ramp_ticks"])
+    traj = plan_tolerance(q, cfg, opts["tolerance"], speeds)
+    if not ticks:
+        return [len(traj.t) - 1]
+    return [(traj.q[:1], traj.v[:1], traj.a[:1]), (traj.q[1:], traj.v[1:], traj.a[1:])]
 
 
 @contextlib.contextmanager
