@@ -18,6 +18,11 @@ something beside what is achievable. This prints
   ratio below 1 means a bound or the planner is wrong: exit status 1.
 
 --check also runs parablend.verify.checks on every random trajectory (slower).
+
+The dense report (issue 11) also plans each dense path with the reference
+under a path tolerance of one grid step (parablend.reference.tolerance) and
+checks it (parablend.verify: limits, ends, every tick within the tolerance),
+with its planning CPU time per waypoint; and a few noisy dense lines.
 """
 import argparse
 import os
@@ -32,7 +37,9 @@ from parablend.dev import astar
 from parablend.exits import EXIT_ERROR, EXIT_OK, EXIT_USAGE
 from parablend.io.trajectory_csv import read_trajectory
 from parablend.io.waypoint_csv import read_waypoints
-from parablend.verify import checks, dips
+from parablend.reference.config import make_config
+from parablend.reference.tolerance import plan_tolerance
+from parablend.verify import checks, dips, path_tolerance
 from parablend.verify.bound import lower_bound
 from parablend.verify import coupled
 
@@ -180,18 +187,59 @@ def rests_at_inner_waypoints(traj, ticks, vmax):
     return sum(1 for t in ticks[1:-1] if t >= 0 and abs(traj.v[t, lead]) <= eps)
 
 
+#: Noisy dense lines (issue 11): waypoint counts, the grid step (also the
+#: tolerance) and the noise, one seeded case each.
+NOISY = {"counts": (100, 500, 2000), "step_deg": 0.5, "noise_deg": 0.3, "seed": 11,
+         "vmax": 30.0, "amax": 120.0, "ratio": 0.8, "rate": 1000.0}
+
+
+def noisy_line(n, rng):
+    """n points of a random straight move snapped to NOISY's grid after
+    Gaussian noise: the staircase a grid planner gives for a line."""
+    h = NOISY["step_deg"]
+    d = rng.normal(size=4)
+    base = np.arange(n)[:, None] * h * d / np.linalg.norm(d)
+    wp = np.round((base + rng.normal(scale=NOISY["noise_deg"], size=base.shape)) / h) * h
+    wp[0] = 0.0
+    return wp
+
+
+def tolerance_row(wp, lim, tol_deg):
+    """The reference under a path tolerance (parablend.reference.tolerance)
+    on one path: (time_s, worst tick's distance from the polyline, problems
+    the checkers find, planning CPU time per waypoint in ms)."""
+    cfg = make_config(wp.shape[1], lim["vmax"], lim["amax"], 0.0, lim["ratio"], int(lim["rate"]), 4)
+    start = time.process_time()
+    traj = plan_tolerance(wp, cfg, tol_deg)
+    cost_ms = (time.process_time() - start) / len(wp) * 1e3
+    viol, _ = checks.check(traj, wp, lim["vmax"], lim["amax"], lim["rate"], inner_exact=False)
+    more, info = path_tolerance.check_path(traj.q, wp, tol_deg)
+    return float(traj.t[-1]), info["worst_deg"], len(viol) + len(more), cost_ms
+
+
+def _tolerance_cells(wp, lim, tol_deg, bound):
+    t, worst, bad, cost = tolerance_row(wp, lim, tol_deg)
+    return f"{t:>8.3f} {t / bound:>6.3f} {worst / tol_deg:>6.3f} {bad:>4} {cost:>6.2f}"
+
+
 def dense_report(plan):
-    """Time / exact-waypoint lower bound on the paths a grid planner gives."""
+    """Time / exact-waypoint lower bound on the paths a grid planner gives,
+    the C planner (exact waypoints) beside the reference under a path
+    tolerance of one grid step (issue 11)."""
     print("\ndense paths (issue 11): time / exact-waypoint lower bound")
     lim = ASTAR_LIMITS
     print(f"  A* scenario (parablend.dev.astar, weighted A* 1.5), vmax {lim['vmax']:g}, amax {lim['amax']:g}, "
           f"r {lim['ratio']:g}, {lim['rate']:g} Hz")
-    print(f"  {'grid':>6} {'waypoints':>9} {'time_s':>8} {'bound_s':>8} {'ratio':>6}  dips")
-    cases = [(f"{h:g} deg", astar.scenario_path(h), lim) for h in ASTAR_STEPS_DEG]
-    cases.append(("line", straight_line(), LINE))
+    print(f"  {'':>6} {'':>9} {'C, exact waypoints':<26}  reference, tolerance = grid step")
+    print(f"  {'grid':>6} {'waypoints':>9} {'time_s':>8} {'bound_s':>8} {'ratio':>6}  {'dips':<8} "
+          f"{'time_s':>8} {'ratio':>6} {'worst':>6} {'bad':>4} {'ms/wp':>6}")
+    print("  (worst: the farthest tick from the polyline / tolerance; bad: what parablend.verify's checks "
+          "flag; ms/wp: planning CPU time)")
+    cases = [(f"{h:g} deg", astar.scenario_path(h), lim, h) for h in ASTAR_STEPS_DEG]
+    cases.append(("line", straight_line(), LINE, LINE["step_deg"]))
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "wp.csv")
-        for name, wp, lim in cases:
+        for name, wp, lim, tol in cases:
             if name == "line":
                 print(f"  straight line, {LINE['n']} steps of {LINE['step_deg']:g} deg, vmax {lim['vmax']:g}, "
                       f"amax {lim['amax']:g}, r {lim['ratio']:g}, {lim['rate']:g} Hz")
@@ -204,8 +252,27 @@ def dense_report(plan):
             if name == "line":
                 extra = f"; leading joint at rest on {rests_at_inner_waypoints(traj, ticks, lim['vmax'])} " \
                         f"of {len(wp) - 2} inner waypoints"
+            dips_text = f"{len(found)} of {counts.moving}"
             print(f"  {name:>6} {len(wp):>9} {traj.t[-1]:>8.3f} {bound:>8.3f} {traj.t[-1] / bound:>6.3f}  "
-                  f"{len(found)} of {counts.moving}{extra}")
+                  f"{dips_text:<8} {_tolerance_cells(wp, lim, tol, bound)}{extra}")
+    noisy_report()
+
+
+def noisy_report():
+    """The reference under a path tolerance on NOISY's lines (no C column:
+    the exact-waypoint time on them is issue 11's 7.4x mean)."""
+    lim = NOISY
+    print(f"  noisy lines ({lim['step_deg']:g} deg grid, noise {lim['noise_deg']:g} deg, seed {lim['seed']}), "
+          f"vmax {lim['vmax']:g}, amax {lim['amax']:g}, r {lim['ratio']:g}, {lim['rate']:g} Hz, "
+          f"tolerance {lim['step_deg']:g} deg")
+    print(f"  {'':>6} {'waypoints':>9} {'':>8} {'bound_s':>8} {'':>6}  {'':<8} "
+          f"{'time_s':>8} {'ratio':>6} {'worst':>6} {'bad':>4} {'ms/wp':>6}")
+    rng = np.random.default_rng(lim["seed"])
+    for n in lim["counts"]:
+        wp = noisy_line(n, rng)
+        bound, _ = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
+        print(f"  {'noisy':>6} {n:>9} {'':>8} {bound:>8.3f} {'':>6}  {'':<8} "
+              f"{_tolerance_cells(wp, lim, lim['step_deg'], bound)}")
 
 
 def main(argv):
