@@ -230,7 +230,7 @@ def dense_report(plan):
     lim = ASTAR_LIMITS
     print(f"  A* scenario (parablend.dev.astar, weighted A* 1.5), vmax {lim['vmax']:g}, amax {lim['amax']:g}, "
           f"r {lim['ratio']:g}, {lim['rate']:g} Hz")
-    print(f"  {'':>6} {'':>9} {'C, exact waypoints':<26}  reference, tolerance = grid step")
+    print(f"  {'':>6} {'':>9} {'C, exact waypoints':<35}reference, tolerance = grid step")
     print(f"  {'grid':>6} {'waypoints':>9} {'time_s':>8} {'bound_s':>8} {'ratio':>6}  {'dips':<8} "
           f"{'time_s':>8} {'ratio':>6} {'worst':>6} {'bad':>4} {'ms/wp':>6}")
     print("  (worst: the farthest tick from the polyline / tolerance; bad: what parablend.verify's checks "

@@ -31,6 +31,7 @@ import numpy as np
 
 from . import Trajectory
 from .bisect import keep_lo
+from .config import check_waypoints
 from .constants import S_STEPS, TICK_SLACK, V_STEPS
 from .planner import targets
 from .profile import Profile, eval_profile
@@ -89,14 +90,15 @@ class Chord:
 
 def _deviation(q, i0, e):
     """Farthest distance of ``q[i0+1 .. e-1]`` from the chord ``q[i0] -> q[e]``,
-    inf if one projects outside it (T1)."""
+    inf if one projects outside it or before the one ahead of it (T1: so the
+    chord passes them in order)."""
     a, d = q[i0], q[e] - q[i0]
     dd = float(d @ d)
     if e == i0 + 1:
         return 0.0
     rel = q[i0 + 1:e] - a
     t = rel @ d / dd
-    if np.any(t < 0.0) or np.any(t > 1.0):
+    if t[0] < 0.0 or t[-1] > 1.0 or np.any(np.diff(t) < 0.0):
         return math.inf
     off = rel - t[:, None] * d
     return float(np.sqrt(np.max(np.einsum("ij,ij->i", off, off))))
@@ -397,11 +399,13 @@ def plan_tolerance(waypoints, cfg, tol_deg, speeds=None, ended=True):
     tolerance); ``segment_ticks``: the ticks between consecutive rests."""
     if not (tol_deg > 0 and math.isfinite(tol_deg)):
         raise ValueError(f"tolerance: need a finite number > 0, got {tol_deg!r}")
-    wp = np.atleast_2d(np.asarray(waypoints, dtype=float))
+    wp, sp = check_waypoints(waypoints, speeds)
+    if wp.shape[1] != len(cfg.vmax):
+        raise ValueError(f"waypoints: {wp.shape[1]} joints, the limits {len(cfg.vmax)}")
     q, keep, index = dedupe(wp)
     # Targets as in sec. 4 (the segment ending at each kept row; a repeat
     # has no length, its target binds nothing).
-    caps = None if speeds is None else targets(np.asarray(speeds, dtype=float), cfg.vmax)[keep]
+    caps = targets(sp, cfg.vmax)[keep]
     pieces, _ = plan_pieces(q, cfg, tol_deg, caps, ended) if len(q) > 1 else ([], [])
     t, qq, v, a = evaluate_pieces(q, pieces, cfg.ratio, cfg.rate_hz)
     rest = {0: 0}
