@@ -44,8 +44,11 @@ __all__ = ["plan_tolerance", "plan_pieces", "chords", "phi_half", "RING_CAP", "C
 #: (PB_RING_CAP, firmware/include/parablend/pb_config.h).
 RING_CAP = 32
 
-#: Most waypoints one chord may span (T1).
-CHORD_CAP = 15
+#: Most waypoints one chord may span (T1). 10 leaves a straight run two
+#: chords (20 waypoints) to stop in after the corner being committed within
+#: RING_CAP (15: one chord of 15); measured on bench.LINE 1.19x the bound
+#: against 1.32x at 15, the same elsewhere but 0.5 deg A* (0.789 / 0.780).
+CHORD_CAP = 10
 
 #: Share of the tolerance a chord may use (T1); the blends use the rest (T3).
 CHORD_SHARE = 0.5
