@@ -6,7 +6,8 @@ every tick within the tolerance of the polyline and every inner waypoint
 passed within it, in order (path_tolerance.check_path); every limit, the
 ends exact and at rest, q/v/a consistent (checks.check without the
 exact-waypoint kinds); the pieces join in position, velocity and
-acceleration (C2); starvation rests on the last received waypoint; what is
+acceleration (C2); every transition of every piece no shorter than each
+joint's own law (limits, shape, ramp floor); starvation rests on the last received waypoint; what is
 committed depends on no waypoint beyond the window. On the A* paths, time
 within 1.15x the exact-waypoint lower bound. And the checks can fail: a
 blend allowed too far from the corner is caught.
@@ -26,6 +27,7 @@ from parablend.dev import astar, bench  # noqa: E402
 from parablend.reference import tolerance  # noqa: E402
 from parablend.reference.config import make_config  # noqa: E402
 from parablend.reference.tolerance import dedupe, plan_pieces, plan_tolerance  # noqa: E402
+from parablend.reference.transition import trans_time  # noqa: E402
 from parablend.verify import checks, path_tolerance  # noqa: E402
 from parablend.verify.bound import lower_bound  # noqa: E402
 
@@ -118,17 +120,21 @@ def _state(p, ratio, local):
     return np.concatenate([q[0], v[0], a[0]])
 
 
+def _random_pieces(seed, count):
+    """(q, cfg, pieces) of plan_pieces on count random cases that move."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        wp, cfg, tol = random_case(rng)
+        q, _, _ = dedupe(wp)
+        if len(q) >= 2:
+            yield q, cfg, plan_pieces(q, cfg, tol)[0]
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_pieces_join_c2(seed):
     """Each piece starts where the one before ends, with its velocity and
     acceleration (C2, sec. 6), to 1e-9."""
-    rng = np.random.default_rng(50 + seed)
-    for _ in range(30):
-        wp, cfg, tol = random_case(rng)
-        q, _, _ = dedupe(wp)
-        if len(q) < 2:
-            continue
-        pieces, _ = plan_pieces(q, cfg, tol)
+    for q, cfg, pieces in _random_pieces(50 + seed, 30):
         assert np.allclose(_state(pieces[0], cfg.ratio, 0.0)[:q.shape[1]], q[0], atol=1e-9)
         for p, nxt in zip(pieces, pieces[1:]):
             end = _state(p, cfg.ratio, p.dur_s)
@@ -225,3 +231,30 @@ def test_cli_tolerance(tmp_path):
     assert np.array_equal(rows[:, 1:5], traj.q)
     assert run("--tolerance", "0").stdout == run().stdout
     assert run("--tolerance", "-1").returncode == 2
+
+
+def _shortest(laws, dv, dur, what):
+    """Each joint's transition by dv_j in dur meets its own law (sec. 1):
+    dur >= Tt_j(|dv_j|), so |a| <= amax, |jerk| <= jmax and each ramp >= F."""
+    for j, law in enumerate(laws):
+        assert dur >= trans_time(law, float(dv[j])) * (1 - 1e-12), f"{what}: joint {j + 1}"
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_every_transition_meets_each_joints_law(seed):
+    """The pieces themselves (not their ticks): a leg's transitions of the
+    virtual joint, read per joint (T2), and a blend's (T3), each no shorter
+    than the joint's own Tt; and no speed above vmax."""
+    for _, cfg, pieces in _random_pieces(70 + seed, 40):
+        laws = cfg.laws()
+        for p in pieces:
+            if p.prof is not None:
+                pr = p.prof
+                assert max(pr.us, pr.c, pr.ue) * np.max(np.abs(p.u) / cfg.vmax) <= 1 + 1e-12
+                for dv, dur in ((pr.c - pr.us, pr.t1), (pr.ue - pr.c, pr.t2)):
+                    if dv != 0.0:
+                        _shortest(laws, dv * p.u, dur, "leg")
+            else:
+                assert np.all(np.maximum(np.abs(p.v0), np.abs(p.v1)) <= cfg.vmax * (1 + 1e-12))
+                if np.any(p.v1 != p.v0):
+                    _shortest(laws, p.v1 - p.v0, p.dur_s, "blend")
