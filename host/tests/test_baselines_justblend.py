@@ -149,6 +149,12 @@ def test_dense_row_of_compare_with_the_c_planner():
     for name in (compare.JB_TRAP, compare.JB_SCURVE, compare.RUCKIG_REST):
         m = compare.dense_metrics(out[name], wp, lim, bound_s)
         assert m["over_v"] == m["over_a"] == 0, name
+    # The reference's tolerance mode: from the first waypoint to the last,
+    # every sample within the tolerance (the grid step), every limit held.
+    ref = out[compare.REF_TOL]
+    m = compare.dense_metrics(ref, wp, lim, bound_s)
+    assert np.allclose(ref.q[0], wp[0], atol=1e-9) and np.allclose(ref.q[-1], wp[-1], atol=1e-9)
+    assert m["dev_deg"] <= step + 1e-9 and m["over_v"] == m["over_a"] == 0
 
 
 def test_the_tolerance_column_calls_the_planner_with_tolerance():

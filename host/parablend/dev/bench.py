@@ -204,13 +204,19 @@ def noisy_line(n, rng):
     return wp
 
 
+def reference_tolerance(wp, lim, tol_deg):
+    """The reference's trajectory under a path tolerance
+    (parablend.reference.tolerance), with a dense row's scalar limits."""
+    cfg = make_config(wp.shape[1], lim["vmax"], lim["amax"], 0.0, lim["ratio"], int(lim["rate"]), 4)
+    return plan_tolerance(wp, cfg, tol_deg)
+
+
 def tolerance_row(wp, lim, tol_deg):
     """The reference under a path tolerance (parablend.reference.tolerance)
     on one path: (time_s, worst tick's distance from the polyline, problems
     the checkers find, planning CPU time per waypoint in ms)."""
-    cfg = make_config(wp.shape[1], lim["vmax"], lim["amax"], 0.0, lim["ratio"], int(lim["rate"]), 4)
     start = time.process_time()
-    traj = plan_tolerance(wp, cfg, tol_deg)
+    traj = reference_tolerance(wp, lim, tol_deg)
     cost_ms = (time.process_time() - start) / len(wp) * 1e3
     viol, _ = checks.check(traj, wp, lim["vmax"], lim["amax"], lim["rate"], inner_exact=False)
     more, info = path_tolerance.check_path(traj.q, wp, tol_deg)

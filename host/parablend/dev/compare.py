@@ -38,7 +38,9 @@ bench's straight line of 1,000 steps of 0.25 deg, with the limits bench
 uses for them. Methods: ours (the C CLI, every waypoint exact); ours with
 ``--tolerance`` = the grid step, run only when the CLI's --help offers it
 (until then the row says n/a: no number stands for a planner that does not
-exist yet); justblend's trapezoid and S-curve with blended corners, blend
+exist yet); the numpy reference's path-tolerance mode (docs/algorithm.md
+sec. 6, parablend.reference.tolerance) with the same tolerance, which
+defines what the C is to plan with it; justblend's trapezoid and S-curve with blended corners, blend
 radius = the grid step (parablend.baselines.justblend_blend); Ruckig at rest
 at every waypoint. The S-curve and Ruckig get our peak sampled jerk, per
 joint, as above. Per row and method: waypoints, T_s, T over the
@@ -261,9 +263,10 @@ def format_random_table(agg, n_cases, seed):
 # --- dense paths (issue 11) -------------------------------------------------
 
 OURS_TOL = "ours, tolerance = grid step"
+REF_TOL = "reference, tolerance = grid step"
 JB_TRAP, JB_SCURVE = "justblend trapezoid", "justblend s-curve"
 RUCKIG_REST = "ruckig rest"
-DENSE_METHODS = (OURS, OURS_TOL, JB_TRAP, JB_SCURVE, RUCKIG_REST)
+DENSE_METHODS = (OURS, OURS_TOL, REF_TOL, JB_TRAP, JB_SCURVE, RUCKIG_REST)
 NO_TOLERANCE = "n/a (no --tolerance yet)"
 
 
@@ -293,6 +296,12 @@ def ours_with_tolerance(plan, wp_csv, lim, tolerance_deg):
     return Samples(traj.t, traj.q, traj.v, traj.a, np.array([0.0, traj.t[-1]]))
 
 
+def reference_with_tolerance(wp, lim, tolerance_deg):
+    """Samples of the numpy reference's path-tolerance mode (scalar limits)."""
+    traj = bench.reference_tolerance(wp, lim, tolerance_deg)
+    return Samples(traj.t, traj.q, traj.v, traj.a, np.array([0.0, traj.t[-1]]))
+
+
 def run_dense_methods(wp, lim, step_deg, plan, wp_csv, tolerance):
     """{method: Samples, or a string: why there is none} for one dense row."""
     out = {OURS: ours(wp, dict(lim, wp_csv=wp_csv), plan)}
@@ -302,6 +311,7 @@ def run_dense_methods(wp, lim, step_deg, plan, wp_csv, tolerance):
             out[OURS_TOL] = ours_with_tolerance(plan, wp_csv, lim, step_deg)
         except RuntimeError as exc:
             out[OURS_TOL] = f"failed: {exc}"
+    out[REF_TOL] = reference_with_tolerance(wp, lim, step_deg)
     jerk = peak_jerk(out[OURS])
     for name, jmax in ((JB_TRAP, None), (JB_SCURVE, jerk)):
         try:
@@ -340,7 +350,7 @@ def dense_table(plan):
              "(chords between samples), deg; limits: samples x joints beyond vmax, amax; jerk: largest sampled "
              "|jerk| (as above), deg/s^3; justblend blend radius "
              "and our tolerance = the grid step; justblend s-curve and ruckig at our peak jerk",
-             f"{'row':<15} {'wps':>5} {'method':<28} {'T_s':>8} {'T/LB':>6} {'dev':>7} {'pass':>7} "
+             f"{'row':<15} {'wps':>5} {'method':<33} {'T_s':>8} {'T/LB':>6} {'dev':>7} {'pass':>7} "
              f"{'limits':>8} {'jerk':>9}"]
     with tempfile.TemporaryDirectory() as tmp:
         wp_csv = os.path.join(tmp, "wp.csv")
@@ -348,7 +358,7 @@ def dense_table(plan):
             bench.write_waypoints(wp_csv, wp)
             bound_s, _ = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
             for name, s in run_dense_methods(wp, lim, step, plan, wp_csv, tolerance).items():
-                head = f"{label:<15} {len(wp):>5} {name:<28}"
+                head = f"{label:<15} {len(wp):>5} {name:<33}"
                 if isinstance(s, str):
                     lines.append(f"{head} {s}")
                     continue
