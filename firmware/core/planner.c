@@ -86,6 +86,9 @@ int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_J
     /* The one reset of the stream state of both sides (the quick stop used
      * to repeat part of it: duplicate D3): all of it is pb_init's now. */
     pb_ho_init(&p->ho);
+    for (uint32_t i = 0u; i < (uint32_t)PB_RING_CAP; i++) {
+        p->leg_n[i] = 0u;
+    }
     p->wp_n = 0u;
     p->pushed = 0u;
     p->ended = 0u;
@@ -255,6 +258,171 @@ enum {
     SEE_AHEAD = 2     ///< P_{k+2}, or P_{k+1} and the end of the stream: E, V4', V4k, V5
 };
 
+/// Whether the segment ending on slot i (from the next segment's) is a leg (leg.h).
+static int leg_at(const pb_planner_t *p, uint32_t i)
+{
+    return p->leg_n[(p->nx + i) % (uint32_t)PB_RING_CAP] > 0u;
+}
+
+/// (R3) the longest of the joints' shortest times, or < 0 if one fails.
+static pb_real_t longest_min_time(const pb_trans_law_t *law, int nj, const pb_real_t *s,
+                                  const pb_real_t *us, const pb_real_t *ue, const pb_real_t *cap)
+{
+    pb_real_t longest = PB_R(0.0);
+    for (int j = 0; j < nj; j++) {
+        const pb_real_t t = pb_seg_min_time(&law[j], us[j], ue[j], s[j], cap[j], NULL);
+        if (t < PB_R(0.0)) {
+            return t;
+        }
+        if (t > longest) {
+            longest = t;
+        }
+    }
+    return longest;
+}
+
+/// (R4) fits joints 0 .. nj-1 (laws law[j]) to *n ticks, R4' before each fit
+/// and R6 after it; if one fails, *n grows by ceil(*n / 16) and all are fit
+/// again (at most PB_MAX_EXTEND attempts). PB_OK, PB_ERR_RANGE (too long)
+/// or PB_ERR_INTERNAL.
+static int refit(const pb_planner_t *p, const pb_trans_law_t *law, int nj, const pb_real_t *s,
+                 const pb_real_t *us, const pb_real_t *ue, const pb_real_t *cap, pb_real_t *n,
+                 pb_seg_t *seg)
+{
+    int ok = 0;
+    int first = 0;
+    for (int attempt = 0; attempt < PB_MAX_EXTEND && !ok; attempt++) {
+        /* Also NaN: an infinite duration (speed 1e-323 deg/s, say) gives
+         * inf - inf * PB_TICK_REL in ticks_for (found by fuzzing). */
+        if (!(*n <= PB_R(2147483647.0))) {
+            return PB_ERR_RANGE;
+        }
+        const pb_real_t dur = *n * p->dt_s;
+        ok = 1;
+        /* The joint that failed the last attempt is fit first: it likely
+         * fails again, and then the others' fits are not needed (each fit
+         * stands alone, so the order changes no result). */
+        for (int jj = 0; jj < nj && ok; jj++) {
+            const int j = (first + jj) % nj;
+            if (s[j] <= PB_R(0.0)) {
+                pb_seg_hold(&seg[j]);
+                continue;
+            }
+            pb_real_t uej = ue[j];
+            if (us[j] > PB_R(0.0) && uej > PB_R(0.0)) {
+                uej = pb_sync_no_dip(&law[j], us[j], uej, s[j], dur); /* (R4') */
+            }
+            if (fit_joint(&law[j], us[j], uej, s[j], dur, cap[j], &seg[j]) != PB_FIT_OK) {
+                ok = 0;
+                first = j;
+            } else {
+                pb_sync_stretch(&law[j], &seg[j], s[j], dur, cap[j]); /* (R6) */
+            }
+        }
+        if (!ok) {
+            const pb_real_t grow = PB_CEIL(*n / PB_R(16.0));
+            *n += grow;
+        }
+    }
+    return ok ? PB_OK : PB_ERR_INTERNAL;
+}
+
+/// Commits the profiles seg (signs sg) of n ticks as the segment just planned.
+static void commit_out(pb_planner_t *p, pb_real_t n, const pb_seg_t *seg, const pb_real_t *sg)
+{
+    p->out.n_ticks = (uint32_t)n;
+    p->plans_total++; /* statistics (planner.h): every committed plan */
+    for (int j = 0; j < PB_JOINTS; j++) {
+        pb_seg_pack(&seg[j], &p->out.seg[j]);
+        p->out.v_end_deg_s[j] = sg[j] * seg[j].ue_deg_s;
+    }
+}
+
+/// (L4) The segment before a leg ends with speeds sigma |u_j| of the leg
+/// (velocity continuous where the leg starts): sigma the largest its via
+/// speeds ue allow, then R3 and R4 with those; a fit that lowers a joint's
+/// end speed lowers sigma to what it left, and all are fit again (at most
+/// PB_LEG_ROUNDS times); if the speeds still differ or a fit fails, every
+/// joint ends at rest. Commits nothing on error.
+#define PB_LEG_ROUNDS 4
+static int refit_into_leg(const pb_planner_t *p, const pb_sync_ctx_t *c, const pb_leg_t *leg,
+                          const pb_real_t *s, const pb_real_t *us, pb_real_t *ue, pb_real_t *n,
+                          pb_seg_t *seg)
+{
+    pb_real_t sigma = pb_leg_sigma(leg, ue);
+    for (int round = 0; round <= PB_LEG_ROUNDS; round++) {
+        if (round == PB_LEG_ROUNDS) {
+            sigma = PB_R(0.0); /* the speeds did not settle: stop on P_k */
+        }
+        pb_leg_speeds(leg, sigma, ue);
+        /* A joint slowing to sigma |u_j| may not reach it within M_k (V3
+         * allowed its own speed, not a lower one): then no sigma but 0,
+         * which V2 keeps reachable (every joint can stop within M_k). */
+        const pb_real_t t = longest_min_time(p->law, PB_JOINTS, s, us, ue, c->cap[0]);
+        int rc = PB_ERR_INTERNAL;
+        if (t >= PB_R(0.0)) {
+            *n = ticks_for(p, t);
+            rc = refit(p, p->law, PB_JOINTS, s, us, ue, c->cap[0], n, seg);
+        }
+        pb_real_t fitted[PB_JOINTS];
+        int lowered = 0; /* R4 or R4' lowered an end speed: sigma follows */
+        for (int j = 0; j < PB_JOINTS; j++) {
+            fitted[j] = seg[j].ue_deg_s;
+            lowered |= fitted[j] < ue[j];
+        }
+        if (rc == PB_OK && (sigma <= PB_R(0.0) || !lowered)) {
+            return PB_OK;
+        }
+        if (rc != PB_OK && sigma <= PB_R(0.0)) {
+            return rc;
+        }
+        sigma = (rc == PB_OK) ? pb_leg_sigma(leg, fitted) : PB_R(0.0);
+        round = (rc == PB_OK) ? round : PB_LEG_ROUNDS - 1;
+    }
+    return PB_ERR_INTERNAL; /* not reached: the last round is at rest */
+}
+
+/// (L3, L5) Plans the leg ending on slot 0 (c: its context, see as
+/// plan_slot): one scalar profile of the virtual joint (leg.h) from the
+/// speed the joints start with along the leg to the largest end speed the
+/// joints' via rules (V1-V4) allow at P_b (0 where the next segment is a
+/// leg off this line), R3, R4 (with R4' and R6) on it, then scaled to every
+/// joint. Commits nothing on error.
+static int plan_leg(pb_planner_t *p, const pb_sync_ctx_t *c, const pb_leg_t *leg)
+{
+    pb_real_t us[PB_JOINTS], ue[PB_JOINTS], sg[PB_JOINTS];
+    uint8_t pass[PB_JOINTS];
+    for (int j = 0; j < PB_JOINTS; j++) {
+        sg[j] = pb_sign(c->q[1][j] - c->q[0][j]);
+        us[j] = p->plan_v_deg_s[j] * sg[j]; /* along the leg; < 0 against it */
+    }
+    pb_real_t sig_s = pb_leg_sigma(leg, us);
+    pb_leg_speeds(leg, sig_s, us);
+    pb_sync_vias(c, 0, us, ue, pass, NULL); /* (L5) each joint's V1-V4 at P_b */
+    pb_real_t sig_e = pb_leg_sigma(leg, ue);
+    if (c->known >= 2u && leg_at(p, 1u) && !pb_leg_extends(c->q[0], c->q[1], c->q[2])) {
+        sig_e = PB_R(0.0); /* a leg off this line: no common velocity but 0 */
+    }
+    /* V3 of the virtual joint: each joint reaches its own via speed, the
+     * tightest one (its law is the virtual joint's) perhaps not sigma. */
+    sig_e = pb_via_reach(&leg->law, sig_s, leg->len_deg, sig_e);
+    const pb_real_t t =
+        pb_seg_min_time(&leg->law, sig_s, sig_e, leg->len_deg, leg->cap_deg_s, NULL);
+    if (t < PB_R(0.0)) {
+        return PB_ERR_INTERNAL;
+    }
+    pb_real_t n = ticks_for(p, t);
+    pb_seg_t scalar, seg[PB_JOINTS];
+    const int rc = refit(p, &leg->law, 1, &leg->len_deg, &sig_s, &sig_e, &leg->cap_deg_s, &n,
+                         &scalar);
+    if (rc != PB_OK) {
+        return rc;
+    }
+    pb_leg_scale(leg, &scalar, seg);
+    commit_out(p, n, seg, sg);
+    return PB_OK;
+}
+
 /// Plans the segment ending on slot 0 (R1-R4, and sync.h's rules as far as
 /// `see` allows) from plan_q/plan_v into p->out. Commits nothing on error.
 static int plan_slot(pb_planner_t *p, int see)
@@ -274,6 +442,20 @@ static int plan_slot(pb_planner_t *p, int see)
             c.cap[i][j] = target_speed(p, j, sl->speed_deg_s);
         }
     }
+    /* (L6) A leg's targets for its joints are its scalar target's share,
+     * cap_s |u_j|: the via rules (V1, V2, V4) then expect each joint to
+     * leave or enter the leg at the speed it has there, not at its own
+     * target (the other joints of a leg move slower than their vmax). */
+    pb_leg_t leg[3];
+    for (uint32_t i = 0u; i < c.known; i++) {
+        if (leg_at(p, i)) {
+            pb_leg_make(&leg[i], p->law, c.cap[i], c.q[i], c.q[i + 1u]);
+            pb_leg_speeds(&leg[i], leg[i].cap_deg_s, c.cap[i]);
+        }
+    }
+    if (leg_at(p, 0u)) {
+        return plan_leg(p, &c, &leg[0]); /* (L3) */
+    }
     pb_real_t s[PB_JOINTS], sg[PB_JOINTS], us[PB_JOINTS], ue[PB_JOINTS];
     uint8_t pass[PB_JOINTS];
     pb_seg_t seg[PB_JOINTS];
@@ -286,15 +468,11 @@ static int plan_slot(pb_planner_t *p, int see)
     }
     pb_sync_stage_t stage;
     pb_sync_vias(&c, 0, us, ue, pass, (see == SEE_AHEAD) ? &stage : NULL); /* (R2) V1-V4 */
-    pb_real_t longest = PB_R(0.0);
+    const pb_real_t longest = longest_min_time(p->law, PB_JOINTS, s, us, ue, c.cap[0]);
+    if (longest < PB_R(0.0)) {
+        return PB_ERR_INTERNAL;
+    }
     for (int j = 0; j < PB_JOINTS; j++) {
-        const pb_real_t t = pb_seg_min_time(&p->law[j], us[j], ue[j], s[j], c.cap[0][j], NULL);
-        if (t < PB_R(0.0)) {
-            return PB_ERR_INTERNAL;
-        }
-        if (t > longest) {
-            longest = t;
-        }
         any |= pass[j];
     }
 
@@ -302,52 +480,13 @@ static int plan_slot(pb_planner_t *p, int see)
     if (see == SEE_AHEAD && any && pb_sync_ahead(&c, us, ue, pass, &stage, &n) != PB_OK) {
         return PB_ERR_INTERNAL;
     }
-    int ok = 0;
-    int first = 0;
-    for (int attempt = 0; attempt < PB_MAX_EXTEND && !ok; attempt++) {
-        /* Also NaN: an infinite duration (speed 1e-323 deg/s, say) gives
-         * inf - inf * PB_TICK_REL in ticks_for (found by fuzzing). */
-        if (!(n <= PB_R(2147483647.0))) {
-            return PB_ERR_RANGE;
-        }
-        const pb_real_t dur = n * p->dt_s;
-        ok = 1;
-        /* The joint that failed the last attempt is fit first: it likely
-         * fails again, and then the others' fits are not needed (each fit
-         * stands alone, so the order changes no result). */
-        for (int jj = 0; jj < PB_JOINTS && ok; jj++) {
-            const int j = (first + jj) % PB_JOINTS;
-            if (s[j] <= PB_R(0.0)) {
-                pb_seg_hold(&seg[j]);
-                continue;
-            }
-            pb_real_t uej = ue[j];
-            if (us[j] > PB_R(0.0) && uej > PB_R(0.0)) {
-                uej = pb_sync_no_dip(&p->law[j], us[j], uej, s[j], dur); /* (R4') */
-            }
-            if (fit_joint(&p->law[j], us[j], uej, s[j], dur, c.cap[0][j], &seg[j]) !=
-                PB_FIT_OK) {
-                ok = 0;
-                first = j;
-            } else {
-                pb_sync_stretch(&p->law[j], &seg[j], s[j], dur, c.cap[0][j]); /* (R6) */
-            }
-        }
-        if (!ok) {
-            const pb_real_t grow = PB_CEIL(n / PB_R(16.0));
-            n += grow;
-        }
+    const int rc = (c.known >= 2u && leg_at(p, 1u))
+                       ? refit_into_leg(p, &c, &leg[1], s, us, ue, &n, seg) /* (L4) */
+                       : refit(p, p->law, PB_JOINTS, s, us, ue, c.cap[0], &n, seg);
+    if (rc != PB_OK) {
+        return rc;
     }
-    if (!ok) {
-        return PB_ERR_INTERNAL;
-    }
-
-    p->out.n_ticks = (uint32_t)n;
-    p->plans_total++; /* statistics (planner.h): every committed plan */
-    for (int j = 0; j < PB_JOINTS; j++) {
-        pb_seg_pack(&seg[j], &p->out.seg[j]);
-        p->out.v_end_deg_s[j] = sg[j] * seg[j].ue_deg_s;
-    }
+    commit_out(p, n, seg, sg);
     return PB_OK;
 }
 
@@ -456,6 +595,12 @@ static int plan_next(pb_planner_t *p, int may_wait)
      * if that failed, nothing could start the segment, so plan now. */
     const int wait = may_wait && pb_ho_has(h, PB_HO_REST, p->nx) &&
                      h->var_rc[PB_HO_REST] == PB_OK;
+    /* (L1) P_{k+2} may still absorb the next push, and the lookahead plan
+     * would then have seen it short: pb_push waits for P_{k+3} as it waits
+     * for P_{k+2} (pb_service plans it if the segment is due first). */
+    if (have == 3u && wait && !p->ended) {
+        return PB_OK;
+    }
     if (ahead || (have == 2u && !wait && !pb_ho_has(h, PB_HO_NEXT, p->nx))) {
         const int v = ahead ? PB_HO_NORMAL : PB_HO_NEXT;
         const int rc = plan_slot(p, ahead ? SEE_AHEAD : SEE_NEXT);
@@ -479,6 +624,43 @@ static int plan_next(pb_planner_t *p, int may_wait)
     return p->ended ? rr : PB_OK;
 }
 
+/// (L1) Whether wp extends the last waypoint's segment M_L into a leg (or
+/// a longer one): M_L is not planned in any variant yet (L > nx; nor the
+/// segment before it seeing P_L alone, nor the lookahead plan of M_{L-2},
+/// which saw P_L where it was), spans fewer than PB_LEG_WP_MAX waypoints,
+/// has wp's target speed, wp lies on its line beyond P_L (leg.h), and its
+/// steps are short (pb_leg_step_max_deg: P_L -> wp, and P_{L-1} -> P_L when
+/// M_L is no leg yet).
+static int leg_absorbs(const pb_planner_t *p, const pb_waypoint_t *wp)
+{
+    const pb_handoff_t *h = &p->ho;
+    const uint32_t last = p->wp_n - 1u;
+    if (p->wp_n == 0u || (int32_t)(last - p->nx) <= 0 ||
+        (last == p->nx + 1u && pb_ho_has(h, PB_HO_NEXT, p->nx)) ||
+        (last == p->nx + 2u && pb_ho_has(h, PB_HO_NORMAL, p->nx))) {
+        return 0;
+    }
+    const pb_slot_t *b = &p->ring[last % (uint32_t)PB_RING_CAP];
+    const pb_slot_t *a = &p->ring[(last - 1u) % (uint32_t)PB_RING_CAP];
+    if ((uint32_t)p->leg_n[last % (uint32_t)PB_RING_CAP] + 2u > PB_LEG_WP_MAX ||
+        wp->speed_deg_s != b->speed_deg_s) {
+        return 0;
+    }
+    if (!pb_leg_extends(a->q_deg, b->q_deg, wp->q_deg)) {
+        return 0;
+    }
+    pb_real_t cap[PB_JOINTS];
+    for (int j = 0; j < PB_JOINTS; j++) {
+        cap[j] = target_speed(p, j, wp->speed_deg_s);
+    }
+    pb_leg_t leg;
+    pb_leg_make(&leg, p->law, cap, a->q_deg, wp->q_deg);
+    const pb_real_t step_max = pb_leg_step_max_deg(&leg);
+    return pb_leg_dist_deg(b->q_deg, wp->q_deg) < step_max &&
+           (p->leg_n[last % (uint32_t)PB_RING_CAP] > 0u ||
+            pb_leg_dist_deg(a->q_deg, b->q_deg) < step_max);
+}
+
 int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
 {
     if (p == NULL || wp == NULL) {
@@ -499,12 +681,22 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
         return PB_ERR_ARG;
     }
     reconcile(p);
+    if (leg_absorbs(p, wp)) { /* (L1) the last segment becomes (or grows as) a leg */
+        pb_slot_t *tail = &p->ring[(p->wp_n - 1u) % (uint32_t)PB_RING_CAP];
+        for (int j = 0; j < PB_JOINTS; j++) {
+            tail->q_deg[j] = wp->q_deg[j];
+        }
+        tail->tag = wp->tag;
+        p->leg_n[(p->wp_n - 1u) % (uint32_t)PB_RING_CAP]++;
+        return PB_OK;
+    }
     pb_slot_t *sl = &p->ring[p->wp_n % (uint32_t)PB_RING_CAP];
     for (int j = 0; j < PB_JOINTS; j++) {
         sl->q_deg[j] = wp->q_deg[j];
     }
     sl->speed_deg_s = wp->speed_deg_s;
     sl->tag = wp->tag;
+    p->leg_n[p->wp_n % (uint32_t)PB_RING_CAP] = 0u;
     p->wp_n++;
     const int rc = plan_next(p, 1);
     if (rc != PB_OK) {

@@ -4,7 +4,7 @@
 /// every array has a fixed size:
 ///   PB_JOINTS      number of joints planned together (default 4; tests also build 6)
 ///   PB_RING_CAP    waypoints the planner can hold ahead of the motion (default 32:
-///                  one planner is then 3,352 bytes in float with 4 joints,
+///                  one planner is then 3,384 bytes in float with 4 joints,
 ///                  tests/unit/core/test_planner.c holds it to 4,096)
 ///   PB_REAL_FLOAT  define it to compute in float (Cortex-M4F, M0+); default double
 #ifndef PARABLEND_PB_CONFIG_H

@@ -32,6 +32,14 @@
 ///  (R6) Position, velocity and acceleration are continuous at every
 ///       waypoint: transitions start and end at zero acceleration, and the
 ///       speed a segment ends with is the one the next starts with.
+///  (R7) Legs (leg.h; docs/algorithm.md sec. 6, L1-L6): short steps on one
+///       straight line, two joints or more moving, are joined at push into
+///       one segment whose joints move in proportion along the line; its
+///       inner waypoints are passed exactly in space, not on a tick, and
+///       use no ring slot. Their tags are not reported: pb_tick reports a
+///       leg's end only (a caller counting tags by difference, as the CAN
+///       host does, counts them all). The segment before a leg ends with
+///       the leg's direction (L4). R3-R5 hold for every other waypoint.
 ///
 /// Two contexts (issue 13). The tick context calls only pb_tick(); the
 /// planning context calls everything else (pb_init first, before the tick
@@ -48,8 +56,10 @@
 ///       lookahead (R1) when the two waypoints after it are there or the
 ///       stream has ended; seeing only the waypoint after it (sync.h: V1-V4,
 ///       no E or V5), planned by pb_service while the one after that has
-///       not come (pb_push waits for it); and to rest (R5) while the
-///       waypoint after it is not yet there (or another plan failed). A
+///       not come (pb_push waits for it, and for P_{k+3} before it plans
+///       the lookahead variant: P_{k+2} may still become a leg, R7); and
+///       to rest (R5) while the waypoint after it is not yet there (or
+///       another plan failed). A
 ///       stream that keeps ahead of the motion costs one plan per segment.
 ///       A tick that must start a segment takes the lookahead variant if it
 ///       is ready, else the one-waypoint one, else the to-rest one
@@ -91,6 +101,7 @@
 #include "parablend/brake.h"
 #include "parablend/handoff.h"
 #include "parablend/core_error.h"
+#include "parablend/leg.h"
 
 /// Largest |position| accepted, in degrees.
 #define PB_Q_MAX_DEG PB_R(1e5)
@@ -116,6 +127,7 @@ typedef struct {
     pb_real_t speed_deg_s;  ///< target speed of the segment ending here; 0 = none (vmax)
     uint32_t tag;           ///< the caller's own (e.g. a sequence number): reported back
                             ///< in pb_setpoint_t on the tick that reaches this waypoint
+                            ///< (not for a waypoint inside a leg, R7)
 } pb_waypoint_t;
 
 typedef struct {
@@ -149,6 +161,8 @@ typedef struct pb_planner {
     pb_real_t dt_s;
     /* Planning context's (written by it only, H1). */
     pb_slot_t ring[PB_RING_CAP];      ///< waypoint i in ring[i % PB_RING_CAP]
+    uint8_t leg_n[PB_RING_CAP];       ///< (L1) inner waypoints the segment ending on
+                                      ///< ring[i] absorbed: > 0 for a leg (leg.h)
     uint32_t wp_n;                    ///< waypoints pushed and kept
     volatile uint32_t pushed;         ///< wp_n as the tick sees it
     volatile uint8_t ended;           ///< end of stream told (or a stop posted)
@@ -196,7 +210,8 @@ int pb_config_check(const pb_config_t *cfg);
 /// context, while the tick is not running on p.
 int pb_init(pb_planner_t *p, const pb_config_t *cfg, const pb_real_t q0_deg[PB_JOINTS]);
 
-/// Appends a waypoint. PB_ERR_ARG: NULL, NaN/Inf, |q| > PB_Q_MAX_DEG or a
+/// Appends a waypoint (or extends the last segment with it into a leg, R7:
+/// then no slot is used and nothing is planned). PB_ERR_ARG: NULL, NaN/Inf, |q| > PB_Q_MAX_DEG or a
 /// negative speed; PB_ERR_FULL: no free slot; PB_ERR_STATE: after end of
 /// stream; PB_ERR_RANGE: the next segment (T2), whose lookahead it
 /// completes (or whose one-waypoint variant it allows when the to-rest one
@@ -254,7 +269,7 @@ int pb_service(pb_planner_t *p);
 /// Advances one servo tick and writes the setpoint; on the tick that reaches
 /// a waypoint (the last tick of its segment, R3) out->reached is 1 and
 /// out->reached_tag is that waypoint's tag (a waypoint dropped by a stop is
-/// never reported). Returns PB_RUNNING,
+/// never reported, nor one inside a leg, R7). Returns PB_RUNNING,
 /// PB_STARVED or PB_FINISHED, or a negative error (PB_ERR_ARG for NULL;
 /// the error of the plan of the segment due; PB_ERR_LATE, T4). Tick context
 /// only (T1): O(1) per joint, never plans.

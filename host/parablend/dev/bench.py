@@ -173,11 +173,25 @@ def straight_line():
     return np.arange(LINE["n"] + 1)[:, None] * d
 
 
+def line_passage(traj, wp):
+    """Where the straight line's inner waypoints are passed, in space: the
+    first tick at or past each along the line (legs pass them between ticks,
+    docs/algorithm.md sec. 6), and the largest distance of any tick from the
+    line P_0 P_n (deg)."""
+    u = wp[-1] - wp[0]
+    u = u / np.linalg.norm(u)
+    d = traj.q - wp[0]
+    along = d @ u
+    dist = float(np.abs(d - np.outer(along, u)).max())
+    return np.searchsorted(along, (wp[1:-1] - wp[0]) @ u), dist
+
+
 def rests_at_inner_waypoints(traj, ticks, vmax):
-    """How many inner waypoints the leading joint (largest move) passes at rest."""
+    """How many inner waypoints the leading joint (largest move) passes at
+    rest (ticks: where each inner waypoint is passed)."""
     lead = int(np.argmax(np.abs(traj.q[-1] - traj.q[0])))
     eps = dips.MOVING_FRAC * vmax
-    return sum(1 for t in ticks[1:-1] if t >= 0 and abs(traj.v[t, lead]) <= eps)
+    return sum(1 for t in ticks if t >= 0 and abs(traj.v[t, lead]) <= eps)
 
 
 def dense_report(plan):
@@ -199,11 +213,14 @@ def dense_report(plan):
             traj = read_trajectory(run_plan(plan, path, lim["vmax"], lim["amax"], lim["ratio"], lim["rate"]))
             bound, _ = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
             ticks = checks.waypoint_ticks(traj.q, wp, 1e-6)
-            found, counts = dips.find_dips(traj.v, ticks, lim["vmax"])
             extra = ""
             if name == "line":
-                extra = f"; leading joint at rest on {rests_at_inner_waypoints(traj, ticks, lim['vmax'])} " \
-                        f"of {len(wp) - 2} inner waypoints"
+                passed, dist = line_passage(traj, wp)
+                ticks = np.concatenate([[0], passed, [len(traj.q) - 1]])
+                extra = f"; leading joint at rest on {rests_at_inner_waypoints(traj, passed, lim['vmax'])} " \
+                        f"of {len(wp) - 2} inner waypoints (where passed in space); " \
+                        f"largest distance of a tick from the line {dist:.2g} deg"
+            found, counts = dips.find_dips(traj.v, ticks, lim["vmax"])
             print(f"  {name:>6} {len(wp):>9} {traj.t[-1]:>8.3f} {bound:>8.3f} {traj.t[-1] / bound:>6.3f}  "
                   f"{len(found)} of {counts.moving}{extra}")
 

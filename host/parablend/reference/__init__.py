@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import check_waypoints, make_config
+from .leg import waypoint_ticks as leg_waypoint_ticks
 from .planner import RowTargets, iter_segments
 from .segment import PlanError
 from .ticks import evaluate, segment_ticks
@@ -77,6 +78,8 @@ def plan(waypoints, speeds=None, vmax=10.0, amax=20.0, jmax=0.0, ratio=0.8,
                               min_ramp_ticks)
     plans = list(segments)
     t, qq, v, a, wp_ticks = evaluate(q[0], plans, cfg.ratio, cfg.rate_hz)
+    if any(p.inner for p in plans):     # legs (sec. 6): inner waypoints between ticks
+        wp_ticks = leg_waypoint_ticks(qq, plans, wp_ticks)
     seg_ticks = np.array([p.n_ticks for p in plans], dtype=np.int64)
     return Trajectory(t, qq, v, a, wp_ticks, seg_ticks, cfg.rate_hz)
 

@@ -17,6 +17,7 @@ from .constants import EPS, MAX_REFIT_ATTEMPTS, S_STEPS, SEGMENT_TICKS_MAX, TICK
 from .profile import HOLD
 from .segment import OK, TOO_FAST, PlanError, fit, min_time
 from .sync import no_dip_speed, stretch
+from .leg import Leg, find_legs, on_line
 from .via import passes, reach, via_speed
 
 
@@ -29,6 +30,7 @@ class SegmentPlan:
     q0: np.ndarray
     q1: np.ndarray
     profiles: tuple
+    inner: tuple = ()   # a leg's inner waypoints (sec. 6), passed in space, not on a tick
 
 
 def targets(speeds, vmax):
@@ -199,7 +201,115 @@ def _no_dip_ahead(laws, cfg, q, caps, k, us, ue, n, ue2, T2, pass_mask):
             ue[j] = x
 
 
-def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True):
+def _refit(laws, cfg, sg, us, ue, dist, cap, n, sync, solve_bias, what):
+    """Step 3 of sec. 4: every moving joint refit to ``n`` ticks (R4, with
+    R4' before each fit and R6 after it); ``n`` grows by ``ceil(n/16)``
+    while one fails. Returns ``(n, profiles)`` (signed)."""
+    N = len(laws)
+    dt = cfg.dt
+    for _attempt in range(MAX_REFIT_ATTEMPTS):
+        if n > SEGMENT_TICKS_MAX:
+            raise ValueError(f"{what}: more than 2^31 ticks ({n})")
+        dur = n * dt
+        profiles = []
+        for j in range(N):
+            if sg[j] == 0.0:
+                profiles.append(HOLD)
+                continue
+            uej = float(ue[j])
+            if sync and uej > 0.0 and us[j] > 0.0:   # R4'
+                uej = no_dip_speed(laws[j], float(us[j]), uej, float(dist[j]), dur)
+            prof = _fit_joint(laws[j], float(us[j]), uej,
+                              float(dist[j]), dur, float(cap[j]), solve_bias)
+            if prof is None:
+                break
+            if sync:                                   # R6
+                prof = stretch(laws[j], prof, float(dist[j]), dur, float(cap[j]))
+            profiles.append(prof.with_sign(sg[j]))
+        if len(profiles) == N:
+            return n, profiles
+        n += -(-n // 16)
+    raise PlanError(f"{what}: no fit after {MAX_REFIT_ATTEMPTS} attempts")
+
+
+#: (L4) rounds of the join into a leg before it stops on the leg's start.
+LEG_ROUNDS = 4
+
+
+class _LegTargets:
+    """Row ``m`` of the targets of the segments after legs are formed: the
+    waypoint's own, or a leg's joint targets ``cap_s |u_j|`` (L6)."""
+
+    def __init__(self, caps, idx, legs):
+        self.caps, self.idx, self.legs = caps, idx, legs
+
+    def __getitem__(self, m):
+        leg = self.legs[m]
+        return self.caps[self.idx[m]] if leg is None else leg.joint_caps()
+
+
+def _legs_of(q, caps, laws, speeds):
+    """(L1, L2) the waypoints the segments end on and each segment's
+    :class:`.leg.Leg` (None for an ordinary one), or None without legs."""
+    ends, is_leg = find_legs(q, np.zeros(len(q)) if speeds is None else speeds, caps, laws)
+    if not any(is_leg):
+        return None
+    idx = [0] + ends
+    legs = [None] + [Leg.make(laws, caps[e], q[idx[m - 1]], q[e]) if is_leg[m - 1] else None
+                     for m, e in enumerate(ends, start=1)]
+    return idx, legs
+
+
+def _plan_leg(laws, cfg, q, caps, legs, k, v_end, sync, solve_bias):
+    """(L3, L5) the leg ``M_k``: one scalar profile of its virtual joint
+    from the speed the joints start with along it to the largest speed the
+    joints' via rules (V1-V4) allow at its end (0 into a leg off its line),
+    R3 and R4 (R4', R6) on it, then scaled to every joint."""
+    leg = legs[k]
+    sg = np.sign(leg.u)
+    w = np.abs(leg.u)
+    sig_s = leg.sigma(v_end * sg)
+    ue, _ = _vias(laws, cfg, q, caps, k, sig_s * w)
+    sig_e = leg.sigma(ue)
+    if k + 1 < len(q) and legs[k + 1] is not None and not on_line(q[k - 1], q[k], q[k + 1]):
+        sig_e = 0.0
+    sig_e = reach(leg.law, sig_s, leg.length, sig_e)     # V3 of the virtual joint
+    one = ([leg.law], cfg, [sig_s], [sig_e], [leg.length], [leg.cap])
+    n, _ = _min_ticks(*one)
+    n, (prof,) = _refit(one[0], cfg, [1.0], one[2], one[3], one[4], one[5], n, sync, solve_bias,
+                        f"segment {k}")
+    return n, leg.scale(prof, sg)
+
+
+def _into_leg(laws, cfg, leg, sg, us, ue, dist, cap, sync, solve_bias, k):
+    """(L4) ``M_k`` ends where the leg ``leg`` starts with speeds
+    ``sigma |u_j|``: sigma the largest the via speeds ``ue`` allow; a refit
+    that lowers an end speed lowers sigma to what it left and all are fit
+    again (at most LEG_ROUNDS rounds), else every joint ends at rest."""
+    w = np.abs(leg.u)
+    sigma = leg.sigma(ue)
+    rnd = 0
+    while True:
+        if rnd >= LEG_ROUNDS:
+            sigma = 0.0
+        want = sigma * w
+        try:        # a joint may not reach sigma |u_j| (V3 allowed its own): then 0
+            n, _ = _min_ticks(laws, cfg, us, want, dist, cap)
+            n, profiles = _refit(laws, cfg, sg, us, want, dist, cap, n, sync, solve_bias,
+                                 f"segment {k}")
+        except (PlanError, ValueError):
+            if sigma <= 0.0:
+                raise
+            rnd = LEG_ROUNDS
+            continue
+        got = np.array([p.ue for p in profiles])
+        if sigma <= 0.0 or not np.any(got < want):
+            return n, profiles
+        sigma = leg.sigma(got)
+        rnd += 1
+
+
+def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True, speeds=None):
     """Yields the :class:`SegmentPlan` of each segment in order, planning
     one segment per step: a caller that evaluates and drops each one keeps
     only the waypoints in memory (``parablend plan`` on a long file).
@@ -214,11 +324,22 @@ def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True):
     ``sync=False`` is the planner before them (V1-V4, R3, R4), kept to
     measure what they change.
     """
+    legs, idx = None, None
+    found = _legs_of(q, caps, laws, getattr(caps, "speeds", speeds))
+    if found is not None:        # sec. 6: the segments after legs are formed
+        idx, legs = found
+        caps = _LegTargets(caps, idx, legs)
+        q_all, q = q, q[idx]
     K, N = q.shape
-    rate, dt = cfg.rate_hz, cfg.dt
     v_end = np.zeros(N)          # signed speeds at the previous waypoint
     for k in range(1, K):        # segment M_k: P_{k-1} -> P_k
         i = k - 1
+        if legs is not None and legs[k] is not None:
+            n, profiles = _plan_leg(laws, cfg, q, caps, legs, k, v_end, sync, solve_bias)
+            v_end = np.array([p.sign * p.ue for p in profiles])
+            yield SegmentPlan(n, q[i].copy(), q[k].copy(), tuple(profiles),
+                              tuple(q_all[idx[i] + 1:idx[k]]))
+            continue
         (sg, dist), cap = _move(q, i), caps[k]
         us = np.where((sg != 0) & (np.sign(v_end) == sg), np.abs(v_end), 0.0)
         ue, pass_mask = _vias(laws, cfg, q, caps, k, us)
@@ -228,29 +349,11 @@ def iter_segments(q, caps, cfg, laws, solve_bias=0.0, sync=True):
             ue, n, ue2, T2 = _sync_vias(laws, cfg, q, caps, k, us, ue, pass_mask)
             _no_dip_ahead(laws, cfg, q, caps, k, us, ue, n, ue2, T2, pass_mask)
         # step 3: refit every moving joint to n ticks (R4, R4', R6).
-        for _attempt in range(MAX_REFIT_ATTEMPTS):
-            if n > SEGMENT_TICKS_MAX:
-                raise ValueError(f"segment {k}: more than 2^31 ticks ({n})")
-            dur = n * dt
-            profiles = []
-            for j in range(N):
-                if sg[j] == 0.0:
-                    profiles.append(HOLD)
-                    continue
-                uej = float(ue[j])
-                if sync and uej > 0.0 and us[j] > 0.0:   # R4'
-                    uej = no_dip_speed(laws[j], float(us[j]), uej, float(dist[j]), dur)
-                prof = _fit_joint(laws[j], float(us[j]), uej,
-                                  float(dist[j]), dur, float(cap[j]), solve_bias)
-                if prof is None:
-                    break
-                if sync:                                   # R6
-                    prof = stretch(laws[j], prof, float(dist[j]), dur, float(cap[j]))
-                profiles.append(prof.with_sign(sg[j]))
-            if len(profiles) == N:
-                break
-            n += -(-n // 16)
+        if legs is not None and k + 1 < K and legs[k + 1] is not None:
+            n, profiles = _into_leg(laws, cfg, legs[k + 1], sg, us, ue, dist, cap, sync,
+                                    solve_bias, k)
         else:
-            raise PlanError(f"segment {k}: no fit after {MAX_REFIT_ATTEMPTS} attempts")
+            n, profiles = _refit(laws, cfg, sg, us, ue, dist, cap, n, sync, solve_bias,
+                                 f"segment {k}")
         v_end = np.array([p.sign * p.ue for p in profiles])
         yield SegmentPlan(n, q[i].copy(), q[k].copy(), tuple(profiles))
