@@ -74,6 +74,14 @@ def _plan_both(plan_c, case, tmp_path):
     return c, r
 
 
+def _agree(c, r):
+    """C and the reference on every tick: q, v, a within AGREE."""
+    assert c.q.shape == r.q.shape, (c.q.shape, r.q.shape)
+    for name in ("q", "v", "a"):
+        d = float(np.abs(getattr(c, name) - getattr(r, name)).max())
+        assert d <= AGREE, f"|d{name}| = {d:.3g}"
+
+
 def _tick_at(q, p, t0):
     """The first tick at or after t0 on waypoint p (all joints, 1e-9 deg)."""
     hit = np.flatnonzero(np.max(np.abs(q[t0:] - p), axis=1) <= AGREE)
@@ -106,8 +114,7 @@ def test_collinear_runs(plan_c, k, tmp_path):
     case = CASES[k]
     c, r = _plan_both(plan_c, case, tmp_path)
     wp = case["wp"]
-    assert c.q.shape == r.q.shape, (c.q.shape, r.q.shape)
-    assert np.abs(c.q - r.q).max() <= AGREE
+    _agree(c, r)
     t0 = 0
     inner = np.zeros(len(wp), dtype=bool)
     for a, b in case["runs"]:
@@ -129,6 +136,8 @@ def test_straight_line_measure(plan_c, tmp_path):
     traj = plan_c(path, L["vmax"], L["amax"], L["ratio"], L["rate"])
     bound, _ = lower_bound(wp, L["vmax"], L["amax"], L["ratio"])
     dist, rests, _ = _line_report(traj.q, traj.v, wp, 0, len(wp) - 1, 0, len(traj.q) - 1)
+    _agree(traj, reference.plan(wp, vmax=L["vmax"], amax=L["amax"], ratio=L["ratio"],
+                                rate_hz=int(L["rate"])))
     assert traj.t[-1] / bound <= 1.10, traj.t[-1] / bound
     assert dist <= LINE_TOL
     assert rests == 0
