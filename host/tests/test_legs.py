@@ -143,3 +143,22 @@ def test_straight_line_measure(plan_c, tmp_path):
     assert rests == 0
     out, _ = checks.check(traj, wp[[0, -1]], L["vmax"], L["amax"], L["rate"])
     assert not out, [checks.format_violation(x) for x in out[:5]]
+
+
+def test_verify_passes_legs_and_flags_a_tick_off_the_line(plan_c, tmp_path):
+    """parablend.verify.checks at tolerance 0: a leg's inner waypoints may
+    be passed between ticks, but every tick between its ends must lie on
+    its line (checks.leg_inner, "waypoint" otherwise)."""
+    case = CASES[0]
+    c, _ = _plan_both(plan_c, case, tmp_path)
+    out, _ = checks.check(c, case["wp"], case["vmax"], case["amax"], case["rate"])
+    assert not out, [checks.format_violation(x) for x in out[:5]]
+    a, b = case["runs"][0]
+    ta, tb = _run_ticks(c.q, case["wp"], a, b, 0)
+    u = case["wp"][b] - case["wp"][a]
+    perp = np.zeros_like(u)
+    perp[int(np.argmin(np.abs(u)))] = 1.0
+    perp -= (perp @ u) / (u @ u) * u
+    c.q[(ta + tb) // 2] += 1e-5 * perp / np.linalg.norm(perp)
+    out, _ = checks.check(c, case["wp"], case["vmax"], case["amax"], case["rate"])
+    assert any(x.kind == "waypoint" for x in out)

@@ -41,6 +41,12 @@ fd_j        only when jmax > 0: |third difference over steps of m| / (m dt)^3
             effectively checked through the reported a (jerk, dv, dq)
 overshoot   on a segment's ticks, q within [min, max] of its two waypoints
             (+- pos_tol)
+(legs)      a waypoint inside an exactly collinear run (its neighbours and
+            it on one line, forwards, two joints or more moving) may be
+            passed between ticks (docs/algorithm.md sec. 6): when no tick
+            is on it, the ticks between the matched waypoints around it
+            are one segment (overshoot, direction, hold) and each lies
+            within pos_tol of their line ("waypoint" otherwise)
 direction   on a segment's ticks, s v >= -rtol vmax and s (q[i+1]-q[i]) >=
             -pos_tol for the segment's sign s != 0
 hold        on a segment of zero length for a joint: |q - P| <= pos_tol,
@@ -174,6 +180,31 @@ def _check_rest(out, kind, i, q, v, a, p, pos_tol, vtol, atol):
         _flag(out, kind, (err > tol)[None, :], err[None, :], tol[None, :], first_tick=i)
 
 
+def leg_inner(wp):
+    """Waypoints inside exactly collinear runs (sec. 6's legs: P_{k-1}, P_k,
+    P_{k+1} on one line within 1e-9 + 1e-13 |q|max deg, forwards, no joint
+    reversing, two joints or more moving): the ones a planner may pass
+    between ticks."""
+    out = np.zeros(len(wp), dtype=bool)
+    if len(wp) < 3:
+        return out
+    d, e = wp[1:-1] - wp[:-2], wp[2:] - wp[1:-1]
+    dd, ed = np.sum(d * d, axis=1), np.sum(e * d, axis=1)
+    off = np.abs(e - (ed / np.where(dd > 0, dd, 1.0))[:, None] * d).max(axis=1)
+    qmax = np.abs(np.stack([wp[:-2], wp[1:-1], wp[2:]])).max(axis=(0, 2))
+    out[1:-1] = ((dd > 0) & (ed > 0) & (off <= 1e-9 + 1e-13 * qmax)
+                 & np.all(e * d >= 0, axis=1) & (np.count_nonzero(d, axis=1) >= 2))
+    return out
+
+
+def _check_line(out, i0, q, p0, p1, pos_tol):
+    """Ticks i0.. (cut) within pos_tol of the line p0 p1 (a leg)."""
+    u = (p1 - p0) / np.linalg.norm(p1 - p0)
+    d = q - p0
+    off = np.abs(d - np.outer(d @ u, u))
+    _flag(out, "waypoint", off > pos_tol, off, pos_tol, i0)
+
+
 def _check_segment(out, i0, q, v, a, p0, p1, pos_tol, vtol, atol):
     """Ticks i0.. (q, v, a already cut to the segment) between waypoints p0 and p1."""
     sign = np.sign(p1 - p0)
@@ -289,17 +320,21 @@ def check(traj, waypoints, vmax, amax, rate, jmax=0.0, rtol=1e-9, pos_tol=1e-6, 
     _check_fd(out, q, v, a, dt, vmax, amax, jmax, jerk_eff, rtol, res)
     # Waypoints, then each segment between two matched waypoint ticks.
     ticks = waypoint_ticks(q, wp, pos_tol, a, amax, res.q_deg) if inner_exact else []
+    passable = leg_inner(wp) if inner_exact else []
     for k, i in enumerate(ticks):
-        if i < 0:
+        if i < 0 and not passable[k]:
             err = np.max(np.abs(q - wp[k]), axis=1)
             near = int(np.argmin(err))
             joint = int(np.argmax(np.abs(q[near] - wp[k]))) + 1
             out.append(Violation("waypoint", joint, near, float(err[near]), pos_tol))
-    for k in range(1, len(ticks)):
-        i0, i1 = ticks[k - 1], ticks[k]
-        if i0 >= 0 and i1 >= 0:
-            cut = slice(i0, i1 + 1)
-            _check_segment(out, i0, q[cut], v[cut], a[cut], wp[k - 1], wp[k], pos_tol, vtol, atol)
+    matched = [k for k, i in enumerate(ticks) if i >= 0]
+    for k0, k1 in zip(matched, matched[1:]):
+        if k1 > k0 + 1 and not np.all(passable[k0 + 1:k1]):
+            continue              # a waypoint missed (flagged above)
+        cut = slice(ticks[k0], ticks[k1] + 1)
+        _check_segment(out, ticks[k0], q[cut], v[cut], a[cut], wp[k0], wp[k1], pos_tol, vtol, atol)
+        if k1 > k0 + 1:           # a leg's inside: on its line
+            _check_line(out, ticks[k0], q[cut], wp[k0], wp[k1], pos_tol)
     summary = {
         "ticks": n_ticks,
         "duration_s": float(t[-1]) if n_ticks else 0.0,
