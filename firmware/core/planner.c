@@ -338,13 +338,15 @@ static void commit_out(pb_planner_t *p, pb_real_t n, const pb_seg_t *seg, const 
     }
 }
 
+/// (L4) Rounds of the join into a leg before it stops on the leg's start.
+#define PB_LEG_ROUNDS 4
+
 /// (L4) The segment before a leg ends with speeds sigma |u_j| of the leg
 /// (velocity continuous where the leg starts): sigma the largest its via
 /// speeds ue allow, then R3 and R4 with those; a fit that lowers a joint's
 /// end speed lowers sigma to what it left, and all are fit again (at most
-/// PB_LEG_ROUNDS times); if the speeds still differ or a fit fails, every
-/// joint ends at rest. Commits nothing on error.
-#define PB_LEG_ROUNDS 4
+/// PB_LEG_ROUNDS times); if the speeds still differ or a Tmin or a fit
+/// fails, every joint ends at rest. Commits nothing on error.
 static int refit_into_leg(const pb_planner_t *p, const pb_sync_ctx_t *c, const pb_leg_t *leg,
                           const pb_real_t *s, const pb_real_t *us, pb_real_t *ue, pb_real_t *n,
                           pb_seg_t *seg)
@@ -364,20 +366,23 @@ static int refit_into_leg(const pb_planner_t *p, const pb_sync_ctx_t *c, const p
             *n = ticks_for(p, t);
             rc = refit(p, p->law, PB_JOINTS, s, us, ue, c->cap[0], n, seg);
         }
+        if (rc != PB_OK) {
+            if (sigma <= PB_R(0.0)) {
+                return rc;
+            }
+            round = PB_LEG_ROUNDS - 1; /* the next round is the last, at rest */
+            continue;
+        }
         pb_real_t fitted[PB_JOINTS];
         int lowered = 0; /* R4 or R4' lowered an end speed: sigma follows */
         for (int j = 0; j < PB_JOINTS; j++) {
             fitted[j] = seg[j].ue_deg_s;
             lowered |= fitted[j] < ue[j];
         }
-        if (rc == PB_OK && (sigma <= PB_R(0.0) || !lowered)) {
+        if (sigma <= PB_R(0.0) || !lowered) {
             return PB_OK;
         }
-        if (rc != PB_OK && sigma <= PB_R(0.0)) {
-            return rc;
-        }
-        sigma = (rc == PB_OK) ? pb_leg_sigma(leg, fitted) : PB_R(0.0);
-        round = (rc == PB_OK) ? round : PB_LEG_ROUNDS - 1;
+        sigma = pb_leg_sigma(leg, fitted);
     }
     return PB_ERR_INTERNAL; /* not reached: the last round is at rest */
 }
@@ -624,30 +629,32 @@ static int plan_next(pb_planner_t *p, int may_wait)
     return p->ended ? rr : PB_OK;
 }
 
-/// (L1) Whether wp extends the last waypoint's segment M_L into a leg (or
-/// a longer one): M_L is not planned in any variant yet (L > nx; nor the
-/// segment before it seeing P_L alone, nor the lookahead plan of M_{L-2},
-/// which saw P_L where it was), spans fewer than PB_LEG_WP_MAX waypoints,
-/// has wp's target speed, wp lies on its line beyond P_L (leg.h), and its
-/// steps are short (pb_leg_step_max_deg: P_L -> wp, and P_{L-1} -> P_L when
-/// M_L is no leg yet).
-static int leg_absorbs(const pb_planner_t *p, const pb_waypoint_t *wp)
+/// What wp does to the last waypoint's segment M_L (L1, L2).
+enum {
+    LEG_NONE = 0,    ///< wp starts an ordinary segment
+    LEG_ABSORB = 1,  ///< M_L takes wp: it becomes (or grows as) a leg
+    LEG_NEXT = 2     ///< M_L is a leg that cannot grow: wp starts a leg on its line
+};
+
+/// (L1, L2) wp lies on M_L's line beyond P_L (leg.h), has its target
+/// speed, and its steps are short (pb_leg_step_max_deg: P_L -> wp, and
+/// P_{L-1} -> P_L when M_L is no leg yet). M_L then takes it if it spans
+/// fewer than PB_LEG_WP_MAX waypoints and is not planned in any variant
+/// yet, nor seen where it is by a plan (L > nx; not the segment before it
+/// seeing P_L alone, nor the lookahead plan of M_{L-2}); else, if M_L is a
+/// leg, wp starts the next leg on its line.
+static int leg_kind(const pb_planner_t *p, const pb_waypoint_t *wp)
 {
     const pb_handoff_t *h = &p->ho;
     const uint32_t last = p->wp_n - 1u;
-    if (p->wp_n == 0u || (int32_t)(last - p->nx) <= 0 ||
-        (last == p->nx + 1u && pb_ho_has(h, PB_HO_NEXT, p->nx)) ||
-        (last == p->nx + 2u && pb_ho_has(h, PB_HO_NORMAL, p->nx))) {
-        return 0;
+    const uint32_t span = p->wp_n == 0u ? 0u : p->leg_n[last % (uint32_t)PB_RING_CAP];
+    if (p->wp_n == 0u || (span == 0u && (int32_t)(last - p->nx) <= 0)) {
+        return LEG_NONE; /* (P_{L-1} is in the ring: M_L is the next segment or later) */
     }
     const pb_slot_t *b = &p->ring[last % (uint32_t)PB_RING_CAP];
     const pb_slot_t *a = &p->ring[(last - 1u) % (uint32_t)PB_RING_CAP];
-    if ((uint32_t)p->leg_n[last % (uint32_t)PB_RING_CAP] + 2u > PB_LEG_WP_MAX ||
-        wp->speed_deg_s != b->speed_deg_s) {
-        return 0;
-    }
-    if (!pb_leg_extends(a->q_deg, b->q_deg, wp->q_deg)) {
-        return 0;
+    if (wp->speed_deg_s != b->speed_deg_s || !pb_leg_extends(a->q_deg, b->q_deg, wp->q_deg)) {
+        return LEG_NONE;
     }
     pb_real_t cap[PB_JOINTS];
     for (int j = 0; j < PB_JOINTS; j++) {
@@ -656,9 +663,17 @@ static int leg_absorbs(const pb_planner_t *p, const pb_waypoint_t *wp)
     pb_leg_t leg;
     pb_leg_make(&leg, p->law, cap, a->q_deg, wp->q_deg);
     const pb_real_t step_max = pb_leg_step_max_deg(&leg);
-    return pb_leg_dist_deg(b->q_deg, wp->q_deg) < step_max &&
-           (p->leg_n[last % (uint32_t)PB_RING_CAP] > 0u ||
-            pb_leg_dist_deg(a->q_deg, b->q_deg) < step_max);
+    if (!(pb_leg_dist_deg(b->q_deg, wp->q_deg) < step_max) ||
+        (span == 0u && !(pb_leg_dist_deg(a->q_deg, b->q_deg) < step_max))) {
+        return LEG_NONE;
+    }
+    const int open = (int32_t)(last - p->nx) > 0 &&
+                     !(last == p->nx + 1u && pb_ho_has(h, PB_HO_NEXT, p->nx)) &&
+                     !(last == p->nx + 2u && pb_ho_has(h, PB_HO_NORMAL, p->nx));
+    if (open && (span == 0u ? 2u : span + 1u) <= PB_LEG_WP_MAX) {
+        return LEG_ABSORB;
+    }
+    return span > 0u ? LEG_NEXT : LEG_NONE;
 }
 
 int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
@@ -681,13 +696,15 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
         return PB_ERR_ARG;
     }
     reconcile(p);
-    if (leg_absorbs(p, wp)) { /* (L1) the last segment becomes (or grows as) a leg */
-        pb_slot_t *tail = &p->ring[(p->wp_n - 1u) % (uint32_t)PB_RING_CAP];
+    const int kind = leg_kind(p, wp);
+    if (kind == LEG_ABSORB) { /* (L1) the last segment becomes (or grows as) a leg */
+        const uint32_t last = (p->wp_n - 1u) % (uint32_t)PB_RING_CAP;
+        pb_slot_t *tail = &p->ring[last];
         for (int j = 0; j < PB_JOINTS; j++) {
             tail->q_deg[j] = wp->q_deg[j];
         }
         tail->tag = wp->tag;
-        p->leg_n[(p->wp_n - 1u) % (uint32_t)PB_RING_CAP]++;
+        p->leg_n[last] = (uint8_t)(p->leg_n[last] == 0u ? 2u : p->leg_n[last] + 1u);
         return PB_OK;
     }
     pb_slot_t *sl = &p->ring[p->wp_n % (uint32_t)PB_RING_CAP];
@@ -696,7 +713,7 @@ int pb_push(pb_planner_t *p, const pb_waypoint_t *wp)
     }
     sl->speed_deg_s = wp->speed_deg_s;
     sl->tag = wp->tag;
-    p->leg_n[p->wp_n % (uint32_t)PB_RING_CAP] = 0u;
+    p->leg_n[p->wp_n % (uint32_t)PB_RING_CAP] = (uint8_t)(kind == LEG_NEXT ? 1u : 0u); /* (L2) */
     p->wp_n++;
     const int rc = plan_next(p, 1);
     if (rc != PB_OK) {

@@ -31,7 +31,10 @@ AGREE = 1e-9        # deg: C and reference on every tick
 MOVING = 1e-6       # deg/s: a joint slower than this at an inner waypoint is at rest
 
 
-def _random_case(seed):
+def _random_case(seed, joined=False):
+    """joined: runs may follow each other with no ordinary step between (a
+    leg into a leg off its line, L5), be longer than a leg (legs on one
+    line, joined at speed, L2), and end the path."""
     rng = np.random.default_rng(seed)
     N = 4
     vmax = rng.uniform(10.0, 60.0, N)
@@ -44,25 +47,28 @@ def _random_case(seed):
     for part in range(n_parts):
         # An ordinary step (holds included) first: a run never starts at P_0,
         # and two runs are never on one line.
-        step = rng.uniform(-15.0, 15.0, N) * (rng.random(N) < 0.8)
-        step[0] = step[0] or 3.0
-        pts.append(pts[-1] + step)
+        if part == 0 or not joined or rng.random() < 0.5:
+            step = rng.uniform(-15.0, 15.0, N) * (rng.random(N) < 0.8)
+            step[0] = step[0] or 3.0
+            pts.append(pts[-1] + step)
         u = rng.normal(size=N) * (rng.random(N) < 0.8)
         u[rng.permutation(N)[:2]] += 0.5       # two joints at least move (L1)
         u /= np.linalg.norm(u)
         w = np.abs(u)
         cap_s = min(vmax[j] / w[j] for j in range(N) if w[j] > 0)
         h = float(rng.uniform(0.1, 0.9)) * cap_s * F
-        m = int(rng.integers(2, LEG_WP_MAX + 1))
+        m = int(rng.integers(2, (3 if joined else 1) * LEG_WP_MAX + 1))
         a = len(pts) - 1
         for i in range(1, m + 1):
             pts.append(pts[a] + (i * h) * u)
         runs.append((a, a + m))
-    pts.append(pts[-1] + rng.uniform(-10.0, 10.0, N))
+    if not joined or rng.random() < 0.5:
+        pts.append(pts[-1] + rng.uniform(-10.0, 10.0, N))
     return dict(wp=np.array(pts), runs=runs, vmax=vmax, amax=amax, ratio=ratio, rate=rate)
 
 
-CASES = [_random_case(seed) for seed in range(40)]
+CASES = [_random_case(seed) for seed in range(40)] + [_random_case(seed, True)
+                                                     for seed in range(100, 130)]
 
 
 def _plan_both(plan_c, case, tmp_path):

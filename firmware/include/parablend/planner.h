@@ -161,8 +161,9 @@ typedef struct pb_planner {
     pb_real_t dt_s;
     /* Planning context's (written by it only, H1). */
     pb_slot_t ring[PB_RING_CAP];      ///< waypoint i in ring[i % PB_RING_CAP]
-    uint8_t leg_n[PB_RING_CAP];       ///< (L1) inner waypoints the segment ending on
-                                      ///< ring[i] absorbed: > 0 for a leg (leg.h)
+    uint8_t leg_n[PB_RING_CAP];       ///< (L1, L2) waypoints the segment ending on
+                                      ///< ring[i] spans after its start if it is a
+                                      ///< leg (leg.h), 0 for an ordinary one
     uint32_t wp_n;                    ///< waypoints pushed and kept
     volatile uint32_t pushed;         ///< wp_n as the tick sees it
     volatile uint8_t ended;           ///< end of stream told (or a stop posted)

@@ -106,15 +106,16 @@ def find_legs(q, speeds, caps, laws):
     to ``P_1`` starts from rest and is planned before ``P_2`` is seen, so
     it is never a leg) and, for each, whether it is a leg.
 
-    Greedy, in file order: a segment ``P_a -> P_b`` takes ``P_{b+1}`` while
-    it lies on its line beyond ``P_b`` (:func:`on_line`), has the same
-    target speed, the steps are short (:func:`_short`) and the leg spans at
-    most :data:`LEG_WP_MAX` waypoints. A cheap pass finds the triples that
-    can be collinear at all, so long files without runs cost no loop."""
+    In file order, waypoint by waypoint: the last segment ``P_a -> P_b``
+    takes ``P_{b+1}`` when it lies on its line beyond ``P_b``
+    (:func:`on_line`), has the same target speed and the steps are short
+    (:func:`_short`), as long as the leg spans at most :data:`LEG_WP_MAX`
+    waypoints; a full leg is followed by a leg on its line (of one step at
+    first). A cheap pass finds the triples that can be collinear at all, so
+    long files without runs cost little."""
     K = len(q)
-    ends, legs = [], []
     if K < 2:
-        return ends, legs
+        return [], []
     sp = np.nan_to_num(np.asarray(speeds, dtype=float), nan=0.0)
     cand = np.zeros(K, dtype=bool)          # cand[i]: on_line(P_{i-1}, P_i, P_{i+1})
     if K > 2:
@@ -126,24 +127,18 @@ def find_legs(q, speeds, caps, laws):
                           np.abs(q[2:]).max(axis=1))
         cand[1:-1] = ((dd > 0.0) & (ed > 0.0) & np.all(off <= line_tol(qmax)[:, None], axis=1)
                       & np.all(e * d >= 0.0, axis=1) & (np.count_nonzero(d, axis=1) >= 2))
-    ends.append(1)
-    legs.append(False)
-    a, b = 1, 2
-    while b < K:
-        n_in = 0
-        if not cand[b]:
-            ends.append(b)
-            legs.append(False)
-            a, b = b, b + 1
-            continue
-        while (b + 1 < K and n_in + 2 <= LEG_WP_MAX and sp[b + 1] == sp[b]
-               and on_line(q[a], q[b], q[b + 1])
-               and _short(laws, caps[b + 1], q[a], q[b], q[b + 1], n_in == 0)):
-            n_in += 1
-            b += 1
-        ends.append(b)
-        legs.append(n_in > 0)
-        a, b = b, b + 1
+    starts, ends, legs = [0], [1], [False]
+    for i in range(2, K):
+        a, b = starts[-1], ends[-1]
+        span = b - a if legs[-1] else 0
+        fits = ((cand[b] if span == 0 else on_line(q[a], q[b], q[i])) and sp[i] == sp[b]
+                and _short(laws, caps[i], q[a], q[b], q[i], span == 0))
+        if fits and len(ends) > 1 and (2 if span == 0 else span + 1) <= LEG_WP_MAX:
+            ends[-1], legs[-1] = i, True
+        else:
+            starts.append(b)
+            ends.append(i)
+            legs.append(fits and span > 0)
     return ends, legs
 
 
