@@ -186,6 +186,20 @@ def line_passage(traj, wp):
     return np.searchsorted(along, (wp[1:-1] - wp[0]) @ u), dist
 
 
+def passed_ticks(traj, wp, ticks):
+    """ticks (checks.waypoint_ticks) with the waypoints inside legs, which
+    are passed between ticks (checks.leg_inner), at the tick nearest to them
+    between the waypoints found around them."""
+    ticks = np.array(ticks)
+    inner = checks.leg_inner(wp)
+    found = np.flatnonzero(ticks >= 0)
+    for k in np.flatnonzero((ticks < 0) & inner):
+        lo = ticks[found[found < k][-1]] if np.any(found < k) else 0
+        hi = ticks[found[found > k][0]] if np.any(found > k) else len(traj.q) - 1
+        ticks[k] = lo + int(np.argmin(np.max(np.abs(traj.q[lo:hi + 1] - wp[k]), axis=1)))
+    return ticks
+
+
 def rests_at_inner_waypoints(traj, ticks, vmax):
     """How many inner waypoints the leading joint (largest move) passes at
     rest (ticks: where each inner waypoint is passed)."""
@@ -212,7 +226,7 @@ def dense_report(plan):
             write_waypoints(path, wp)
             traj = read_trajectory(run_plan(plan, path, lim["vmax"], lim["amax"], lim["ratio"], lim["rate"]))
             bound, _ = lower_bound(wp, lim["vmax"], lim["amax"], lim["ratio"])
-            ticks = checks.waypoint_ticks(traj.q, wp, 1e-6)
+            ticks = passed_ticks(traj, wp, checks.waypoint_ticks(traj.q, wp, 1e-6))
             extra = ""
             if name == "line":
                 passed, dist = line_passage(traj, wp)
