@@ -14,8 +14,10 @@ Modules, one job each:
 * :mod:`.via`        the via rule V1-V4 (sec. 3; V4' through its ``ue_next``)
 * :mod:`.sync`       ``d_m``, the no-dip speeds (V5, R4') and the stretched
   transitions (R6) (issue 10)
+* :mod:`.leg`        legs: exactly collinear runs found in the file, the
+  virtual joint's law and target (sec. 6, issue 11)
 * :mod:`.planner`    targets, via speeds (with E, V4', V4k, V5),
-  synchronisation, refit (sec. 4)
+  synchronisation, refit (sec. 4), legs and the joins into them (sec. 6)
 * :mod:`.ticks`      tick evaluation (sec. 4, Ticks)
 * :mod:`.config`     input validation
 * :mod:`.plan_cli`   ``parablend plan``, the command over :func:`plan_stream`
