@@ -1,5 +1,5 @@
 """The path-tolerance mode of the reference (parablend.reference.tolerance,
-docs/algorithm.md sec. 6; issue 11).
+docs/algorithm.md sec. 7; issue 11).
 
 Properties checked with the independent checkers (parablend.verify):
 every tick within the tolerance of the polyline and every inner waypoint
@@ -133,7 +133,7 @@ def _random_pieces(seed, count):
 @pytest.mark.parametrize("seed", range(3))
 def test_pieces_join_c2(seed):
     """Each piece starts where the one before ends, with its velocity and
-    acceleration (C2, sec. 6), to 1e-9."""
+    acceleration (C2, sec. 7), to 1e-9."""
     for q, cfg, pieces in _random_pieces(50 + seed, 30):
         assert np.allclose(_state(pieces[0], cfg.ratio, 0.0)[:q.shape[1]], q[0], atol=1e-9)
         for p, nxt in zip(pieces, pieces[1:]):
@@ -200,7 +200,7 @@ def test_too_large_blend_is_caught(monkeypatch):
 
 def test_speed_targets_bind():
     """A target speed on a waypoint caps every joint on the chords covering
-    that segment (sec. 6, T2)."""
+    that segment (sec. 7, T2)."""
     wp = np.array([[0.0, 0.0], [10.0, 5.0], [20.0, 10.0], [30.0, 0.0]])
     cfg = _cfg(2, 40.0, 200.0)
     fast = plan_tolerance(wp, cfg, 0.5)

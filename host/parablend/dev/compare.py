@@ -39,7 +39,7 @@ uses for them. Methods: ours (the C CLI, every waypoint exact); ours with
 ``--tolerance`` = the grid step, run only when the CLI's --help offers it
 (until then the row says n/a: no number stands for a planner that does not
 exist yet); the numpy reference's path-tolerance mode (docs/algorithm.md
-sec. 6, parablend.reference.tolerance) with the same tolerance, which
+sec. 7, parablend.reference.tolerance) with the same tolerance, which
 defines what the C is to plan with it; justblend's trapezoid and S-curve with blended corners, blend
 radius = the grid step (parablend.baselines.justblend_blend); Ruckig at rest
 at every waypoint. The S-curve and Ruckig get our peak sampled jerk, per

@@ -14,8 +14,10 @@ Modules, one job each:
 * :mod:`.via`        the via rule V1-V4 (sec. 3; V4' through its ``ue_next``)
 * :mod:`.sync`       ``d_m``, the no-dip speeds (V5, R4') and the stretched
   transitions (R6) (issue 10)
+* :mod:`.leg`        legs: exactly collinear runs found in the file, the
+  virtual joint's law and target (sec. 6, issue 11)
 * :mod:`.planner`    targets, via speeds (with E, V4', V4k, V5),
-  synchronisation, refit (sec. 4)
+  synchronisation, refit (sec. 4), legs and the joins into them (sec. 6)
 * :mod:`.ticks`      tick evaluation (sec. 4, Ticks)
 * :mod:`.config`     input validation
 * :mod:`.plan_cli`   ``parablend plan``, the command over :func:`plan_stream`
@@ -36,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import check_waypoints, make_config
+from .leg import waypoint_ticks as leg_waypoint_ticks
 from .planner import RowTargets, iter_segments
 from .segment import PlanError
 from .ticks import evaluate, segment_ticks
@@ -77,6 +80,8 @@ def plan(waypoints, speeds=None, vmax=10.0, amax=20.0, jmax=0.0, ratio=0.8,
                               min_ramp_ticks)
     plans = list(segments)
     t, qq, v, a, wp_ticks = evaluate(q[0], plans, cfg.ratio, cfg.rate_hz)
+    if any(p.inner for p in plans):     # legs (sec. 6): inner waypoints between ticks
+        wp_ticks = leg_waypoint_ticks(qq, plans, wp_ticks)
     seg_ticks = np.array([p.n_ticks for p in plans], dtype=np.int64)
     return Trajectory(t, qq, v, a, wp_ticks, seg_ticks, cfg.rate_hz)
 

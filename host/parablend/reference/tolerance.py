@@ -1,7 +1,7 @@
-"""The path-tolerance mode (docs/algorithm.md sec. 6; issue 11): waypoints
+"""The path-tolerance mode (docs/algorithm.md sec. 7; issue 11): waypoints
 between the ends passed within ``tol_deg`` of the waypoint polyline.
 
-The rules, in the order the planner applies them (sec. 6 names them T1-T5):
+The rules, in the order the planner applies them (sec. 7 names them T1-T5):
 
 * (T1) :func:`chords`: from the last kept point, a chord is extended over the
   following waypoints while every skipped one lies within ``tol_deg / 2`` of
@@ -61,13 +61,13 @@ COLLINEAR = 1e-12
 TOL_MARGIN = 1e-9
 
 #: Attempts at one more tick for a leg ending at rest (T5); fit at a longer
-#: duration than Tmin with one end at rest is OK (sec. 6), so 1 is enough.
+#: duration than Tmin with one end at rest is OK (sec. 7), so 1 is enough.
 REST_FIT_ATTEMPTS = 4
 
 
 def _phi_half(ratio):
     """``Phi(1/2)``: the distance covered in the first half of a unit
-    transition from 0 to 1 (sec. 1): at most 1/8 (sec. 6, T3)."""
+    transition from 0 to 1 (sec. 1): at most 1/8 (sec. 7, T3)."""
     s, _, _ = trans_eval(ratio, 0.0, 1.0, 1.0, np.array([0.5]))
     return float(s[0])
 
@@ -181,7 +181,7 @@ class _Corner:
 
     def _ok(self, sigma):
         """Error ``|dv| T PHI_HALF`` within the budget, each half within half
-        of its chord (sec. 6, T3)."""
+        of its chord (sec. 7, T3)."""
         T = self.duration(sigma)
         return (sigma * self.du_norm * T * self.phi_half <= self.budget
                 and sigma * T / 2.0 <= self.half_room)
@@ -323,7 +323,7 @@ def plan_pieces(q, cfg, tol_deg, caps=None, ended=True):
     """The pieces of the trajectory through the deduplicated waypoints ``q``
     (T1-T5). ``caps`` (K x N or None): per-joint speed targets of the
     segment ending at each waypoint. ``ended=False``: the stream starves
-    after the last row of q, the planner stops there (sec. 6). Returns
+    after the last row of q, the planner stops there (sec. 7). Returns
     ``(pieces, corner_speeds)``."""
     path = _Path(q, caps, cfg, tol_deg)
     m = len(path.chords)
@@ -366,7 +366,7 @@ def _eval_piece(p, ratio, local):
 def evaluate_pieces(q, pieces, ratio, rate_hz):
     """``(t, q, v, a)`` at every tick: tick i belongs to the first piece that
     ends at or after ``i dt``; a leg ending at rest outputs its corner
-    itself on its tick, at rest (sec. 6, T5)."""
+    itself on its tick, at rest (sec. 7, T5)."""
     dt = 1.0 / rate_hz
     n_ticks = pieces[-1].rest_tick if pieces else 0
     N = q.shape[1]
@@ -393,7 +393,7 @@ def dedupe(q):
 
 
 def plan_tolerance(waypoints, cfg, tol_deg, speeds=None, ended=True):
-    """The whole trajectory under a path tolerance ``tol_deg > 0`` (sec. 6),
+    """The whole trajectory under a path tolerance ``tol_deg > 0`` (sec. 7),
     as :func:`parablend.reference.plan` returns it. ``cfg``: a
     :class:`.config.Config`; ``speeds``: length K target speeds (0 = none).
 
