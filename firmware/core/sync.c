@@ -200,6 +200,18 @@ static int min_ticks(const pb_sync_ctx_t *c, int lvl, const pb_real_t us[PB_JOIN
     return 0;
 }
 
+/// How near (relative) V5's Tmin may come to the duration it is compared
+/// with before the unreplayed no-dip root is replayed to the bisection's
+/// bits: far above what a few ulps of the root move Tmin by in the type.
+#ifdef PB_REAL_FLOAT
+#define V5_EDGE PB_R(1e-4)
+#else
+#define V5_EDGE PB_R(1e-9)
+#endif
+
+static pb_real_t no_dip_search(const pb_trans_law_t *law, pb_real_t w, pb_real_t x,
+                               pb_real_t s_deg, pb_real_t dur_s, int bits);
+
 int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real_t ue[PB_JOINTS],
                   const uint8_t pass[PB_JOINTS], const pb_sync_stage_t *st, pb_real_t *n_ticks)
 {
@@ -253,15 +265,24 @@ int pb_sync_ahead(const pb_sync_ctx_t *c, const pb_real_t us[PB_JOINTS], pb_real
             continue;
         }
         const pb_trans_law_t *law = &c->law[j];
-        pb_real_t x = pb_sync_no_dip(law, ue2[j], uv[j], PB_FABS(move_of(c, 1, j)), T2);
-        if (!(x < uv[j])) {
-            continue;
-        }
-        const pb_real_t s = PB_FABS(move_of(c, 0, j));
-        x = pb_via_reach(law, us[j], s, x);
-        const pb_real_t t = pb_seg_min_time(law, us[j], x, s, c->cap[0][j], NULL);
-        if (t >= PB_R(0.0) && t <= t_n) {
-            uv[j] = x;
+        const pb_real_t s1 = PB_FABS(move_of(c, 1, j)), s = PB_FABS(move_of(c, 0, j));
+        /* The search's root without its replay: it only moves x by a few
+         * ulps, which matters where "M_k does not grow" (t <= t_n) is
+         * within V5_EDGE of flipping: there the bisection's own bits. */
+        for (int bits = 0; bits < 2; bits++) {
+            pb_real_t x = no_dip_search(law, ue2[j], uv[j], s1, T2, bits);
+            if (!(x < uv[j])) {
+                break;
+            }
+            x = pb_via_reach(law, us[j], s, x);
+            const pb_real_t t = pb_seg_min_time(law, us[j], x, s, c->cap[0][j], NULL);
+            if (!bits && !(PB_FABS(t - t_n) > V5_EDGE * t_n)) {
+                continue;
+            }
+            if (t >= PB_R(0.0) && t <= t_n) {
+                uv[j] = x;
+            }
+            break;
         }
     }
     for (int j = 0; j < PB_JOINTS; j++) {
@@ -341,8 +362,11 @@ static int no_dip_root(const nodip_ctx_t *n, pb_real_t *root, pb_real_t *tol)
     return 1;
 }
 
-pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t s_deg,
-                         pb_real_t dur_s)
+/// pb_sync_no_dip; bits 0: where the closed form holds, its root itself
+/// (a few ulps from the bisection's, inside [0, x] and holding), for V5,
+/// which replays it only where a decision it feeds is near its edge.
+static pb_real_t no_dip_search(const pb_trans_law_t *law, pb_real_t w, pb_real_t x,
+                               pb_real_t s_deg, pb_real_t dur_s, int bits)
 {
     const nodip_ctx_t n = {law, w, s_deg + PB_EPS * (PB_R(1.0) + s_deg), dur_s};
     if (no_dip_holds(&n, x) || !no_dip_holds(&n, PB_R(0.0))) {
@@ -352,9 +376,18 @@ pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb
     if (!no_dip_root(&n, &root, &tol)) {
         return pb_bisect_keep_lo(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS);
     }
+    if (!bits && root > PB_R(0.0) && root < x && no_dip_holds(&n, root)) {
+        return root;
+    }
     /* The root is good to a few ulps, the bisection's resolution finer:
      * its last steps, within tol of the root, evaluate d_m. */
     return pb_bisect_replay_near(no_dip_holds, &n, PB_R(0.0), x, PB_BISECT_STEPS, root, tol);
+}
+
+pb_real_t pb_sync_no_dip(const pb_trans_law_t *law, pb_real_t w, pb_real_t x, pb_real_t s_deg,
+                         pb_real_t dur_s)
+{
+    return no_dip_search(law, w, x, s_deg, dur_s, 1);
 }
 
 /// R6 for a hump (c > M): no cruise, both transitions at one mean
