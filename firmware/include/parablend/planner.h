@@ -75,13 +75,13 @@
 /// streams that starve the planner, and `make bench` measures the cost
 /// (tests/bench/bench_core.c; callgrind, host double build): pb_tick() 311
 /// instructions (paper case, mean), the largest 3,606 (a segment start; 100
-/// random cases of the property suite, seed 1); planning 14,913 per
+/// random cases of the property suite, seed 1); planning 14,224 per
 /// waypoint in the calls that plan (pb_push, pb_end_stream and the
 /// pb_service calls that plan, each segment's pieces prepared there; paper
-/// case), 9,732 on a random 150-waypoint path (the via rule's stages and
+/// case), 9,420 on a random 150-waypoint path (the via rule's stages and
 /// E's Tmin at P_{k+1} kept for the next segment's plan, sync.h
 /// pb_sync_memo_t; 17,767 and 12,024 before it); the largest planning call
-/// 48,039 (a pb_service). Every search is
+/// 47,717 (a pb_service). Every search is
 /// bounded (bisect.h: kinks, PB_ROOT_STEPS Newton steps, PB_BISECT_STEPS
 /// fallback; R4 at most 64 attempts).
 #ifndef PARABLEND_PLANNER_H
