@@ -19,15 +19,13 @@ int pb_leg_extends(const pb_real_t a_deg[PB_JOINTS], const pb_real_t b_deg[PB_JO
     /* (L1) x - b = lambda (b - a) + perp, each |perp_j| within the tolerance:
      * per coordinate, so a joint that holds on a -> b holds on b -> x. */
     const pb_real_t lambda = ed / dd, tol = PB_LEG_TOL_DEG(qmax);
-    int moving = 0;
     for (int j = 0; j < PB_JOINTS; j++) {
         const pb_real_t d = b_deg[j] - a_deg[j], e = x_deg[j] - b_deg[j];
         if (PB_FABS(e - lambda * d) > tol || e * d < PB_R(0.0)) {
             return 0;
         }
-        moving += d != PB_R(0.0);
     }
-    return moving >= 2;
+    return 1;
 }
 
 pb_real_t pb_leg_dist_deg(const pb_real_t a_deg[PB_JOINTS], const pb_real_t b_deg[PB_JOINTS])

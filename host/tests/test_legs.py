@@ -2,8 +2,10 @@
 docs/algorithm.md sec. 6, L1-L6), tested on the C CLI and the reference.
 
 Random paths mix ordinary waypoints with collinear runs of random length
-(2 .. LEG_WP_MAX steps, two joints or more moving, each step shorter than
-the leg's cap_s F, so that L1 makes each run one leg). On each:
+(2 .. LEG_WP_MAX steps, two joints or more moving, or one alone while the
+others hold, each step shorter than the leg's cap_s F, so that L1 makes each
+run one leg), and the A* staircases of ``make bench`` (grid steps of 1 and
+0.5 deg: runs along one axis and along diagonals). On each:
 
 - C and the reference agree on every tick within 1e-9 deg;
 - inside a run every tick lies within 1e-9 deg of the run's line, and no
@@ -21,7 +23,7 @@ import numpy as np
 import pytest
 
 from parablend import reference
-from parablend.dev import bench
+from parablend.dev import astar, bench
 from parablend.reference.leg import LEG_WP_MAX
 from parablend.verify import checks
 from parablend.verify.bound import lower_bound
@@ -31,10 +33,11 @@ AGREE = 1e-9        # deg: C and reference on every tick
 MOVING = 1e-6       # deg/s: a joint slower than this at an inner waypoint is at rest
 
 
-def _random_case(seed, joined=False):
+def _random_case(seed, joined=False, axis=False):
     """joined: runs may follow each other with no ordinary step between (a
     leg into a leg off its line, L5), be longer than a leg (legs on one
-    line, joined at speed, L2), and end the path."""
+    line, joined at speed, L2), and end the path. axis: every run moves one
+    joint alone, the others holding (joined, a staircase)."""
     rng = np.random.default_rng(seed)
     N = 4
     vmax = rng.uniform(10.0, 60.0, N)
@@ -42,7 +45,7 @@ def _random_case(seed, joined=False):
     ratio = float(rng.uniform(0.5, 0.9))
     rate = int(rng.choice([500, 1000, 2000]))
     F = 2 * 4 / (rate * (1 - ratio))
-    pts, runs = [np.zeros(N)], []
+    pts, runs, axis_prev = [np.zeros(N)], [], 0
     n_parts = int(rng.integers(2, 7))
     for part in range(n_parts):
         # An ordinary step (holds included) first: a run never starts at P_0,
@@ -50,10 +53,19 @@ def _random_case(seed, joined=False):
         if part == 0 or not joined or rng.random() < 0.5:
             step = rng.uniform(-15.0, 15.0, N) * (rng.random(N) < 0.8)
             step[0] = step[0] or 3.0
+            if axis:              # not along one axis: off every run's line
+                step[1] = step[1] or -2.0
             pts.append(pts[-1] + step)
-        u = rng.normal(size=N) * (rng.random(N) < 0.8)
-        u[rng.permutation(N)[:2]] += 0.5       # two joints at least move (L1)
-        u /= np.linalg.norm(u)
+        if axis:                  # an axis other than the last run's
+            j = int(rng.integers(N - 1)) if part else int(rng.integers(N))
+            j += int(part > 0 and j >= axis_prev)
+            axis_prev = j
+            u = np.zeros(N)
+            u[j] = rng.choice([-1.0, 1.0])
+        else:
+            u = rng.normal(size=N) * (rng.random(N) < 0.8)
+            u[rng.permutation(N)[:2]] += 0.5   # two joints at least move
+            u /= np.linalg.norm(u)
         w = np.abs(u)
         cap_s = min(vmax[j] / w[j] for j in range(N) if w[j] > 0)
         h = float(rng.uniform(0.1, 0.9)) * cap_s * F
@@ -67,8 +79,9 @@ def _random_case(seed, joined=False):
     return dict(wp=np.array(pts), runs=runs, vmax=vmax, amax=amax, ratio=ratio, rate=rate)
 
 
-CASES = [_random_case(seed) for seed in range(40)] + [_random_case(seed, True)
-                                                     for seed in range(100, 130)]
+CASES = ([_random_case(seed) for seed in range(40)]
+         + [_random_case(seed, True) for seed in range(100, 130)]
+         + [_random_case(seed, seed % 2 == 1, axis=True) for seed in range(200, 240)])
 
 
 def _plan_both(plan_c, case, tmp_path):
@@ -132,6 +145,30 @@ def test_collinear_runs(plan_c, k, tmp_path):
         t0 = tb
     out, summary = checks.check(c, wp[~inner], case["vmax"], case["amax"], case["rate"])
     assert not out, [checks.format_violation(x) for x in out[:5]]
+
+
+@pytest.fixture(scope="module", params=[1.0, 0.5], ids=["astar-1deg", "astar-0.5deg"])
+def astar_path(request):
+    return astar.scenario_path(request.param)
+
+
+def test_astar_staircase(plan_c, astar_path, tmp_path):
+    """The A* scenario's grid path: its single-axis and diagonal runs are
+    legs. C and the reference agree on every tick, verify's checks pass
+    with every inner waypoint of a run passed on its line (checks.leg_inner),
+    and some are passed between ticks (legs were formed)."""
+    wp, lim = astar_path, bench.ASTAR_LIMITS
+    path = tmp_path / "astar.csv"
+    bench.write_waypoints(str(path), wp)
+    c = plan_c(path, lim["vmax"], lim["amax"], lim["ratio"], lim["rate"])
+    r = reference.plan(wp, vmax=lim["vmax"], amax=lim["amax"], ratio=lim["ratio"],
+                       rate_hz=int(lim["rate"]))
+    _agree(c, r)
+    out, summary = checks.check(c, wp, lim["vmax"], lim["amax"], lim["rate"])
+    assert not out, [checks.format_violation(x) for x in out[:5]]
+    between = np.asarray(summary["waypoint_ticks"]) < 0
+    assert np.all(checks.leg_inner(wp)[between])
+    assert np.count_nonzero(between) > 0
 
 
 def test_straight_line_measure(plan_c, tmp_path):

@@ -18,6 +18,64 @@ static void violation(pbt_check_t *k, const char *fmt, ...)
     }
 }
 
+/* (L1) P_i inside a collinear run: P_{i+1} - P_i a positive multiple of
+ * P_i - P_{i-1} within the build's tolerance, per coordinate, no joint
+ * reversing (a joint that holds keeps holding). The checker's own test. */
+static int inside_run(const pbt_case_t *c, int i)
+{
+    if (i < 1 || i + 1 >= c->n_wp) {
+        return 0;
+    }
+    double dd = 0.0, ed = 0.0, qmax = 0.0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const double d = (double)c->wp[i][j] - (double)c->wp[i - 1][j];
+        const double e = (double)c->wp[i + 1][j] - (double)c->wp[i][j];
+        dd += d * d;
+        ed += e * d;
+        for (int w = i - 1; w <= i + 1; w++) {
+            qmax = fmax(qmax, fabs((double)c->wp[w][j]));
+        }
+    }
+    if (!(dd > 0.0) || !(ed > 0.0)) {
+        return 0;
+    }
+    const double tol = (double)PB_LEG_TOL_DEG((pb_real_t)qmax);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const double d = (double)c->wp[i][j] - (double)c->wp[i - 1][j];
+        const double e = (double)c->wp[i + 1][j] - (double)c->wp[i][j];
+        if (fabs(e - ed / dd * d) > tol || e * d < 0.0) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* A new segment starts at waypoint `from` (just reached). */
+static void segment_start(pbt_check_t *k, const pb_real_t *q)
+{
+    for (int j = 0; j < PB_JOINTS; j++) {
+        k->seg_lo[j] = k->seg_hi[j] = (double)q[j];
+    }
+    k->off_line = 0.0;
+}
+
+/* Distance of q from the line through waypoints a and b (a != b). */
+static double line_dist(const pbt_case_t *c, int a, int b, const pb_real_t *q)
+{
+    double uu = 0.0, du = 0.0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const double u = (double)c->wp[b][j] - (double)c->wp[a][j];
+        uu += u * u;
+        du += ((double)q[j] - (double)c->wp[a][j]) * u;
+    }
+    double worst = 0.0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const double u = (double)c->wp[b][j] - (double)c->wp[a][j];
+        worst = fmax(worst, fabs((double)q[j] - (double)c->wp[a][j] - du / uu * u));
+    }
+    return worst;
+}
+
 void pbt_check_init(pbt_check_t *k, const pbt_case_t *c)
 {
     memset(k, 0, sizeof *k);
@@ -40,6 +98,10 @@ void pbt_check_init(pbt_check_t *k, const pbt_case_t *c)
     k->tol_pos = 1e-9;
     k->tol_fd = 1e-9;
 #endif
+    for (int i = c->n_wp - 1; i >= 0; i--) {
+        k->run_end[i] = (inside_run(c, i) && i + 1 < c->n_wp) ? k->run_end[i + 1] : i;
+    }
+    segment_start(k, c->wp[0]);
 }
 
 void pbt_check_tick(pbt_check_t *k, const pb_setpoint_t *sp, int reached, int status)
@@ -54,6 +116,12 @@ void pbt_check_tick(pbt_check_t *k, const pb_setpoint_t *sp, int reached, int st
     }
     const int seg_to = k->next_wp < c->n_wp ? k->next_wp : c->n_wp - 1;
     const int seg_from = seg_to - 1 >= 0 ? seg_to - 1 : 0;
+    /* the farthest waypoint the segment may end on (a leg), within the
+     * case (a stop test cuts it short) */
+    const int seg_far = k->run_end[seg_to] < c->n_wp ? k->run_end[seg_to] : c->n_wp - 1;
+    if (seg_far > seg_to && k->next_wp < c->n_wp) {
+        k->off_line = fmax(k->off_line, line_dist(c, seg_from, seg_to, sp->q_deg));
+    }
     for (int j = 0; j < PB_JOINTS; j++) {
         const double q0 = p->q_deg[j], q1 = sp->q_deg[j];
         const double v0 = p->v_deg_s[j], v1 = sp->v_deg_s[j];
@@ -110,9 +178,12 @@ void pbt_check_tick(pbt_check_t *k, const pb_setpoint_t *sp, int reached, int st
                           sp->tick, j + 1, e, lim);
             }
         }
-        /* Direction, overshoot, holds within the current segment. */
-        const double from = c->wp[seg_from][j], to = c->wp[seg_to][j];
-        const double lo = from < to ? from : to, hi = from < to ? to : from;
+        /* Direction, overshoot, holds within the current segment (up to
+         * the farthest end it may have: checked again on its end). */
+        const double from = c->wp[seg_from][j], to = c->wp[seg_to][j], far = c->wp[seg_far][j];
+        const double lo = from < far ? from : far, hi = from < far ? far : from;
+        k->seg_lo[j] = fmin(k->seg_lo[j], q1);
+        k->seg_hi[j] = fmax(k->seg_hi[j], q1);
         if (k->next_wp < c->n_wp) {
             if (from == to) {
                 if (q1 != from || v1 != 0.0 || a1 != 0.0) {
@@ -135,25 +206,41 @@ void pbt_check_tick(pbt_check_t *k, const pb_setpoint_t *sp, int reached, int st
     }
     /* The planner names the waypoint it reaches (planner.h pb_tick): exactly
      * on the tick that frees its slot, with the tag it was pushed with (its
-     * index here). */
+     * index here); a leg's end, the ones inside it passed between ticks. */
+    int tag = k->next_wp;
     if ((sp->reached != 0u) != (reached != 0)) {
         violation(k, "tick %u: reached flag %u, but a slot freed: %d", sp->tick, sp->reached, reached);
-    } else if (reached && sp->reached_tag != (uint32_t)k->next_wp) {
-        violation(k, "tick %u: reached tag %u, expected waypoint %d", sp->tick, sp->reached_tag, k->next_wp);
+    } else if (reached && (sp->reached_tag < (uint32_t)k->next_wp || sp->reached_tag > (uint32_t)seg_far)) {
+        violation(k, "tick %u: reached tag %u, expected waypoint %d (to %d on a line)", sp->tick,
+                  sp->reached_tag, k->next_wp, seg_far);
+    } else if (reached) {
+        tag = (int)sp->reached_tag;
     }
     if (reached) {
         if (k->next_wp >= c->n_wp) {
             violation(k, "tick %u: a waypoint reached after the last one", sp->tick);
         } else {
             for (int j = 0; j < PB_JOINTS; j++) {
-                const double e = fabs((double)sp->q_deg[j] - (double)c->wp[k->next_wp][j]);
+                const double w = c->wp[tag][j], f = c->wp[seg_from][j];
+                const double e = fabs((double)sp->q_deg[j] - w);
                 if (e > k->tol_wp) {
-                    violation(k, "tick %u: waypoint %d joint %d missed by %.3g", sp->tick, k->next_wp,
-                              j + 1, e);
+                    violation(k, "tick %u: waypoint %d joint %d missed by %.3g", sp->tick, tag, j + 1, e);
+                }
+                if (k->seg_lo[j] < fmin(f, w) - k->tol_pos || k->seg_hi[j] > fmax(f, w) + k->tol_pos) {
+                    violation(k, "tick %u joint %d: beyond waypoints %d..%d", sp->tick, j + 1, seg_from, tag);
                 }
             }
-            k->wp_tick[k->next_wp] = sp->tick;
-            k->next_wp++;
+            if (tag > k->next_wp && k->off_line > k->tol_pos) {
+                violation(k, "tick %u: leg %d..%d left its line by %.3g", sp->tick, seg_from, tag,
+                          k->off_line);
+            }
+            for (int i = k->next_wp; i < tag; i++) {
+                k->wp_tick[i] = 0u; /* passed in space, between ticks */
+                k->passed_inside++;
+            }
+            k->wp_tick[tag] = sp->tick;
+            k->next_wp = tag + 1;
+            segment_start(k, sp->q_deg);
         }
     }
     if (status == PB_FINISHED && k->next_wp < c->n_wp) {

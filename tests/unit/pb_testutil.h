@@ -34,7 +34,14 @@ typedef struct {
     const pbt_case_t *c;
     pb_setpoint_t prev;
     int next_wp;          ///< index of the waypoint the motion is heading to
-    uint32_t wp_tick[PBT_MAX_WP];
+    uint32_t wp_tick[PBT_MAX_WP]; ///< tick of each waypoint; 0 inside a leg (passed between ticks)
+    /* Legs (docs/algorithm.md sec. 6): run_end[i] is the first index >= i
+     * of a waypoint that is not inside an exactly collinear run, so the
+     * segment from the last waypoint reached may end anywhere up to it. */
+    int run_end[PBT_MAX_WP];
+    double seg_lo[PB_JOINTS], seg_hi[PB_JOINTS]; ///< extremes of q since the last waypoint
+    double off_line;      ///< largest distance of a tick since then from the run's line
+    long passed_inside;   ///< waypoints passed between ticks, inside legs
     long violations;
     char first[512];      ///< first violation, for the failure message
     /* tolerances */
@@ -46,6 +53,11 @@ typedef struct {
 } pbt_check_t;
 
 /// Tolerances follow the real type: exact where double allows it.
+/// Every waypoint is reached on a tick, in order, except one inside an
+/// exactly collinear run (L1's geometry, leg.h): a leg may pass it between
+/// ticks, and then the ticks from the waypoint before to the one after are
+/// one segment (direction, holds, no overshoot) on their line, as
+/// `parablend verify` takes them (checks.leg_inner).
 void pbt_check_init(pbt_check_t *k, const pbt_case_t *c);
 /// One tick: sp is the setpoint, reached = 1 if the tick completed a segment
 /// (pb_free_slots() went up), status = pb_tick() result.

@@ -50,10 +50,9 @@ typedef struct {
 
 /// (L1) 1 if x extends the line a -> b beyond b: every coordinate of x lies
 /// within PB_LEG_TOL_DEG of the line through a and b, (x - b).(b - a) > 0,
-/// no joint reverses ((x - b)_j (b - a)_j >= 0), and at least two joints
-/// move on a -> b (along one axis the others hold whatever the timing, and
-/// the per-segment plan keeps every waypoint on a tick there). 0 otherwise,
-/// also when a == b or x == b. O(PB_JOINTS).
+/// and no joint reverses ((x - b)_j (b - a)_j >= 0; one that holds on
+/// a -> b holds on b -> x, so a run along one axis, a grid path's step, is
+/// a line too). 0 otherwise, also when a == b or x == b. O(PB_JOINTS).
 int pb_leg_extends(const pb_real_t a_deg[PB_JOINTS], const pb_real_t b_deg[PB_JOINTS],
                    const pb_real_t x_deg[PB_JOINTS]);
 

@@ -33,8 +33,9 @@
 ///       waypoint: transitions start and end at zero acceleration, and the
 ///       speed a segment ends with is the one the next starts with.
 ///  (R7) Legs (leg.h; docs/algorithm.md sec. 6, L1-L6): short steps on one
-///       straight line, two joints or more moving, are joined at push into
-///       one segment whose joints move in proportion along the line; its
+///       straight line (no joint reversing; one moving alone is a line
+///       too) are joined at push into one segment whose joints move in
+///       proportion along the line; its
 ///       inner waypoints are passed exactly in space, not on a tick, and
 ///       use no ring slot. Their tags are not reported: pb_tick reports a
 ///       leg's end only (a caller counting tags by difference, as the CAN

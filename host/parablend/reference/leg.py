@@ -79,15 +79,15 @@ class Leg:
 def on_line(a, b, x):
     """(L1) ``x`` continues the line ``a -> b`` beyond ``b``: each coordinate
     of ``x`` within :func:`line_tol` of the line, forwards, no joint
-    reversing, and two joints at least moving (along one axis the others
-    hold anyway)."""
+    reversing (a joint that holds on ``a -> b`` holds on ``b -> x``: a run
+    along one axis is a line too)."""
     d, e = b - a, x - b
     dd, ed = float(d @ d), float(e @ d)
     if not (dd > 0.0 and ed > 0.0):
         return False
     tol = line_tol(float(max(np.abs(a).max(), np.abs(b).max(), np.abs(x).max())))
     off = np.abs(e - (ed / dd) * d)
-    return bool(np.all(off <= tol) and np.all(e * d >= 0.0) and np.count_nonzero(d) >= 2)
+    return bool(np.all(off <= tol) and np.all(e * d >= 0.0))
 
 
 def _short(laws, caps_x, a, b, x, first):
@@ -126,7 +126,7 @@ def find_legs(q, speeds, caps, laws):
         qmax = np.maximum(np.maximum(np.abs(q[:-2]).max(axis=1), np.abs(q[1:-1]).max(axis=1)),
                           np.abs(q[2:]).max(axis=1))
         cand[1:-1] = ((dd > 0.0) & (ed > 0.0) & np.all(off <= line_tol(qmax)[:, None], axis=1)
-                      & np.all(e * d >= 0.0, axis=1) & (np.count_nonzero(d, axis=1) >= 2))
+                      & np.all(e * d >= 0.0, axis=1))
     starts, ends, legs = [0], [1], [False]
     for i in range(2, K):
         a, b = starts[-1], ends[-1]

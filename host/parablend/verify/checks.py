@@ -42,7 +42,7 @@ fd_j        only when jmax > 0: |third difference over steps of m| / (m dt)^3
 overshoot   on a segment's ticks, q within [min, max] of its two waypoints
             (+- pos_tol)
 (legs)      a waypoint inside an exactly collinear run (its neighbours and
-            it on one line, forwards, two joints or more moving) may be
+            it on one line, forwards, no joint reversing) may be
             passed between ticks (docs/algorithm.md sec. 6): when no tick
             is on it, the ticks between the matched waypoints around it
             are one segment (overshoot, direction, hold) and each lies
@@ -183,8 +183,8 @@ def _check_rest(out, kind, i, q, v, a, p, pos_tol, vtol, atol):
 def leg_inner(wp):
     """Waypoints inside exactly collinear runs (sec. 6's legs: P_{k-1}, P_k,
     P_{k+1} on one line within 1e-9 + 1e-13 |q|max deg, forwards, no joint
-    reversing, two joints or more moving): the ones a planner may pass
-    between ticks."""
+    reversing; one joint moving alone is a line too): the ones a planner may
+    pass between ticks."""
     out = np.zeros(len(wp), dtype=bool)
     if len(wp) < 3:
         return out
@@ -193,7 +193,7 @@ def leg_inner(wp):
     off = np.abs(e - (ed / np.where(dd > 0, dd, 1.0))[:, None] * d).max(axis=1)
     qmax = np.abs(np.stack([wp[:-2], wp[1:-1], wp[2:]])).max(axis=(0, 2))
     out[1:-1] = ((dd > 0) & (ed > 0) & (off <= 1e-9 + 1e-13 * qmax)
-                 & np.all(e * d >= 0, axis=1) & (np.count_nonzero(d, axis=1) >= 2))
+                 & np.all(e * d >= 0, axis=1))
     return out
 
 

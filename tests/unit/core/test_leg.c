@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <math.h>
+#include <string.h>
 #include <cmocka.h>
 
 #include "parablend/planner.h"
@@ -48,9 +49,14 @@ static void test_extends(void **state)
     point(x, 2.5, dir);
     x[1] = b[1]; /* joint 2 stops on b -> x: not on the line */
     assert_false(pb_leg_extends(a, b, x));
-    point(a, 0.0, one); /* along one axis only (L1: two joints or more) */
+    point(a, 0.0, one); /* along one axis, the others holding: a line too (L1) */
     point(b, 1.0, one);
     point(x, 2.0, one);
+    assert_true(pb_leg_extends(a, b, x));
+    x[1] = PB_R(1e-3); /* a holding joint moves on b -> x */
+    assert_false(pb_leg_extends(a, b, x));
+    x[1] = PB_R(0.0);
+    point(x, 0.5, one); /* backwards */
     assert_false(pb_leg_extends(a, b, x));
 }
 
@@ -155,12 +161,113 @@ static void test_line_through_planner(void **state)
     assert_memory_equal(sp.q_deg, end, sizeof end);
 }
 
+/* A case of n short steps of h deg along dir from the origin (vmax 45,
+ * amax 200, r 0.85, 1 kHz), for the streaming checker. */
+static pbt_case_t g_case;
+static pbt_check_t g_check;
+
+static void line_case(pbt_case_t *c, const double *dir, int n, double h)
+{
+    pb_config_default(&c->cfg);
+    for (int j = 0; j < PB_JOINTS; j++) {
+        c->cfg.vmax_deg_s[j] = PB_R(45.0);
+        c->cfg.amax_deg_s2[j] = PB_R(200.0);
+    }
+    c->cfg.ratio = PB_R(0.85);
+    c->n_wp = n + 1;
+    for (int i = 0; i <= n; i++) {
+        point(c->wp[i], h * i, dir);
+        c->speed[i] = PB_R(0.0);
+    }
+}
+
+/* The planner on c, the checker on `seen` (c unless a test changes it);
+ * the tick `bump` (0: none) moved by 1e-6 deg along `off`. */
+static void run_checked(const pbt_case_t *c, const pbt_case_t *seen, uint32_t bump, const double *off)
+{
+    assert_int_equal(pb_init(&g_p, &c->cfg, c->wp[0]), PB_OK);
+    pbt_check_init(&g_check, seen);
+    int pushed = 1, st = PB_RUNNING;
+    while (st != PB_FINISHED) {
+        while (pushed < c->n_wp && pb_free_slots(&g_p) > 0u) {
+            pb_waypoint_t wp = {{0}, c->speed[pushed], (uint32_t)pushed};
+            for (int j = 0; j < PB_JOINTS; j++) {
+                wp.q_deg[j] = c->wp[pushed][j];
+            }
+            assert_int_equal(pb_push(&g_p, &wp), PB_OK);
+            if (++pushed == c->n_wp) {
+                assert_int_equal(pb_end_stream(&g_p), PB_OK);
+            }
+        }
+        const uint32_t before = pb_free_slots(&g_p);
+        pb_setpoint_t sp;
+        st = pb_step(&g_p, &sp);
+        assert_true(st >= 0);
+        if (sp.tick == bump) {
+            for (int j = 0; j < PB_JOINTS; j++) {
+                sp.q_deg[j] += (pb_real_t)(1e-6 * off[j]);
+            }
+        }
+        pbt_check_tick(&g_check, &sp, pb_free_slots(&g_p) > before, st);
+        assert_true(sp.tick < 10000000u);
+    }
+    pbt_check_end(&g_check);
+}
+
+/* One joint moving alone (L1: the others hold), a grid path's run: a leg.
+ * The checker takes its inner waypoints passed between ticks. */
+static void test_axis_run_is_a_leg(void **state)
+{
+    (void)state;
+    double dir[PB_JOINTS] = {0};
+    dir[1] = -1.0;
+    line_case(&g_case, dir, 120, 0.25);
+    run_checked(&g_case, &g_case, 0u, dir);
+    if (g_check.violations != 0) {
+        fail_msg("%s", g_check.first);
+    }
+    assert_int_equal(g_check.next_wp, g_case.n_wp);
+    assert_true(g_check.passed_inside > 100);
+}
+
+#ifndef PB_REAL_FLOAT
+/* The checker is not loose: a tick inside a leg 1e-6 deg off its line, or
+ * a waypoint passed between ticks that is not on the line, is flagged
+ * (double only: the float build's position tolerance is 1e-3 deg). */
+static pbt_case_t g_seen;
+
+static void test_checker_flags_legs_off_the_line(void **state)
+{
+    (void)state;
+    double dir[PB_JOINTS] = {0}, perp[PB_JOINTS] = {0};
+    dir[0] = 0.8;
+    dir[2] = 0.6;
+    perp[0] = -0.6;
+    perp[2] = 0.8;
+    line_case(&g_case, dir, 60, 0.25);
+    run_checked(&g_case, &g_case, 0u, perp);
+    assert_int_equal(g_check.violations, 0);
+    const uint32_t mid = g_check.wp_tick[g_case.n_wp - 1] / 2u;
+    run_checked(&g_case, &g_case, mid, perp);
+    assert_int_equal(g_check.violations, 1);
+    assert_non_null(strstr(g_check.first, "left its line"));
+    g_seen = g_case;
+    g_seen.wp[30][1] += PB_R(1e-3); /* not on the line the planner follows */
+    run_checked(&g_case, &g_seen, 0u, perp);
+    assert_true(g_check.violations > 0);
+}
+#endif
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_extends),
         cmocka_unit_test(test_virtual_law),
         cmocka_unit_test(test_line_through_planner),
+        cmocka_unit_test(test_axis_run_is_a_leg),
+#ifndef PB_REAL_FLOAT
+        cmocka_unit_test(test_checker_flags_legs_off_the_line),
+#endif
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -42,7 +42,7 @@ static void test_random_sequences(void **state)
     (void)state;
     const long cases = pbt_env_long("PB_PROPERTY_CASES", 10000);
     uint64_t rng = (uint64_t)pbt_env_long("PB_PROPERTY_SEED", 1) * 0x9E3779B97F4A7C15ULL + 1u;
-    long total_ticks = 0, total_wp = 0;
+    long total_ticks = 0, total_wp = 0, total_inside = 0;
     double worst_da = 0.0;
     for (long i = 0; i < cases; i++) {
         pbt_random_case(&rng, &g_case, 50);
@@ -60,12 +60,14 @@ static void test_random_sequences(void **state)
         }
         total_ticks += ticks;
         total_wp += g_case.n_wp;
+        total_inside += g_check.passed_inside;
         if (g_check.max_da > worst_da) {
             worst_da = g_check.max_da;
         }
     }
-    printf("property: %ld cases, %ld waypoints, %ld ticks checked, largest |da| per tick %.3f amax\n",
-           cases, total_wp, total_ticks, worst_da);
+    printf("property: %ld cases, %ld waypoints (%ld passed inside legs), %ld ticks checked, "
+           "largest |da| per tick %.3f amax\n",
+           cases, total_wp, total_inside, total_ticks, worst_da);
 }
 
 int main(void)
