@@ -25,6 +25,22 @@ from .transition import Law
 LEG_WP_MAX = 32
 
 
+def virtual_law(laws, caps, u):
+    """The virtual joint of a motion along the unit direction ``u`` in which
+    every joint moves in proportion (sec. 6 L3, and sec. 7 T2's chords):
+    ``Tt_s(x) = max(x / abar_s, F, sqrt(K_s x)) = max_j Tt_j(|u_j| x)``, each
+    term the largest of the joints' terms at ``|u_j| x``, so
+    ``abar_s = min_j abar_j / |u_j|``, ``K_s = max_j K_j |u_j|`` (F and r are
+    the same for every joint), over the joints that move (``u_j != 0``); its
+    target ``min_j caps_j / |u_j|``. Returns ``(Law, cap_deg_s)``."""
+    w = np.abs(np.asarray(u, dtype=float))
+    moving = np.flatnonzero(w > 0.0)
+    abar = min(laws[j].abar / w[j] for j in moving)
+    K = max(laws[j].K * w[j] for j in moving)
+    cap = min(float(caps[j]) / w[j] for j in moving)
+    return Law(laws[0].ratio, abar, laws[0].F, K), cap
+
+
 def line_tol(qmax):
     """(L1) Collinearity tolerance in degrees at coordinates up to ``qmax``."""
     return 1e-9 + 1e-13 * qmax
@@ -45,14 +61,7 @@ class Leg:
         d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
         length = math.sqrt(float(np.sum(d * d)))
         u = d / length
-        w = np.abs(u)
-        moving = np.flatnonzero(w > 0.0)
-        # Tt_s(x) = max(x / abar_s, F, sqrt(K_s x)) = max_j Tt_j(|u_j| x):
-        # each term is the largest of the joints' terms at |u_j| x.
-        abar = min(laws[j].abar / w[j] for j in moving)
-        K = max(laws[j].K * w[j] for j in moving)
-        cap = min(float(caps[j]) / w[j] for j in moving)
-        return cls(u, length, Law(laws[0].ratio, abar, laws[0].F, K), cap)
+        return cls(u, length, *virtual_law(laws, caps, u))
 
     def joint_caps(self):
         """(L6) each joint's target on the leg: ``cap_s |u_j|``."""

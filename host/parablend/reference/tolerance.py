@@ -33,6 +33,7 @@ from . import Trajectory
 from .bisect import keep_lo
 from .config import check_waypoints
 from .constants import S_STEPS, TICK_SLACK, V_STEPS
+from .leg import virtual_law
 from .planner import targets
 from .profile import Profile, eval_profile
 from .segment import OK, PlanError, fit
@@ -134,22 +135,13 @@ def chords(q, tol_deg):
 
 
 def chord_law(laws, vmax, u, caps=None):
-    """T2: the virtual joint of a chord with unit direction ``u``:
-    ``Tt_s(x) = max_j Tt_j(|u_j| x)``, i.e. ``abar_s = min_j abar_j/|u_j|``,
-    ``K_s = max_j K_j |u_j|`` (F is the same for every joint), and its top
-    speed ``min_j vmax_j / |u_j|`` (``caps``: per-joint speed targets of the
+    """T2: the virtual joint of a chord with unit direction ``u``
+    (:func:`.leg.virtual_law`, the same as a leg's), its top speed
+    ``min_j vmax_j / |u_j|`` (``caps``: per-joint speed targets of the
     waypoints the chord covers, lower than vmax where set). Returns
     ``(Law, vtop_deg_s)``."""
     top = np.asarray(vmax, dtype=float) if caps is None else np.minimum(vmax, caps)
-    abar, K, vtop = math.inf, 0.0, math.inf
-    for j, law in enumerate(laws):
-        w = abs(float(u[j]))
-        if w == 0.0:
-            continue
-        abar = min(abar, law.abar / w)
-        K = max(K, law.K * w)
-        vtop = min(vtop, float(top[j]) / w)
-    return Law(laws[0].ratio, abar, laws[0].F, K), vtop
+    return virtual_law(laws, top, u)
 
 
 class _Corner:
