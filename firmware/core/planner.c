@@ -313,7 +313,15 @@ static int refit(const pb_planner_t *p, const pb_trans_law_t *law, int nj, const
             if (us[j] > PB_R(0.0) && uej > PB_R(0.0)) {
                 uej = pb_sync_no_dip(&law[j], us[j], uej, s[j], dur); /* (R4') */
             }
-            if (fit_joint(&law[j], us[j], uej, s[j], dur, cap[j], &seg[j]) != PB_FIT_OK) {
+            int r = fit_joint(&law[j], us[j], uej, s[j], dur, cap[j], &seg[j]);
+            if (r != PB_FIT_OK && uej < ue[j] && attempt == PB_MAX_EXTEND - 1) {
+                /* (R4') gives way on the last attempt: where the segment's
+                 * target holds the joint below us, a dip is unavoidable and
+                 * the no-dip speed may be TOO_SLOW at every duration; R4
+                 * from ue then (found by fuzzing: without it R4 gave up). */
+                r = fit_joint(&law[j], us[j], ue[j], s[j], dur, cap[j], &seg[j]);
+            }
+            if (r != PB_FIT_OK) {
                 ok = 0;
                 first = j;
             } else {

@@ -39,6 +39,7 @@ static pb_planner_t pl;
 static pb_config_t cfg;
 static pb_real_t fifo[PB_RING_CAP][PB_JOINTS]; /* accepted, not yet reached, oldest first */
 static uint32_t fifo_head, fifo_n;
+static pb_real_t last_reached[PB_JOINTS]; /* the last waypoint reached (q0 at first) */
 static pb_real_t last_pushed[PB_JOINTS];
 static pb_setpoint_t prev;
 static int inited, stuck;
@@ -163,7 +164,33 @@ static void do_init(fz_in_t *in, int new_cfg, int raw_q)
     for (int j = 0; j < PB_JOINTS; j++) {
         prev.q_deg[j] = q0[j];
         last_pushed[j] = q0[j];
+        last_reached[j] = q0[j];
     }
+}
+
+/* A waypoint a leg absorbed (planner.h R7, leg.h L1) must extend the line
+ * from the waypoint before the pending last one (a) through that last one
+ * (b): x - a = t (b - a) with t > 1, every coordinate within a tolerance
+ * far looser than the core's own test. Checked here on its own terms, not
+ * with pb_leg_extends. */
+static int extends_line(const pb_real_t *a, const pb_real_t *b, const pb_real_t *x)
+{
+    double ab = 0.0, ax = 0.0, scale = 1.0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        ab += ((double)b[j] - (double)a[j]) * ((double)b[j] - (double)a[j]);
+        ax += ((double)x[j] - (double)a[j]) * ((double)b[j] - (double)a[j]);
+        scale = fmax(scale, fmax(fabs((double)a[j]), fabs((double)x[j])));
+    }
+    if (!(ab > 0.0)) {
+        return 0;
+    }
+    const double t = ax / ab;
+    int ok = t > 1.0;
+    for (int j = 0; j < PB_JOINTS; j++) {
+        const double off = (double)x[j] - (double)a[j] - t * ((double)b[j] - (double)a[j]);
+        ok = ok && fabs(off) <= 1e-4 * scale;
+    }
+    return ok;
 }
 
 static void do_push(const pb_waypoint_t *wp)
@@ -197,9 +224,22 @@ static void do_push(const pb_waypoint_t *wp)
         FZ_CHECK(planner_same(&before, &pl), "refused pb_push (rc %d) changed the planner", rc);
         return;
     }
-    FZ_CHECK(held(&pl) == held(&before) + 1u, "pb_push: count %u after %u", held(&pl), held(&before));
     FZ_CHECK(pl.plans_total - before.plans_total <= 2u, "pb_push planned %u variants",
              pl.plans_total - before.plans_total);
+    if (held(&pl) == held(&before) && fifo_n > 0u) {
+        /* Absorbed into a leg (R7): the pending last waypoint moves on to
+         * it, along the line from the one before. */
+        const uint32_t tail = (fifo_head + fifo_n - 1u) % (uint32_t)PB_RING_CAP;
+        const pb_real_t *a =
+            fifo_n >= 2u ? fifo[(fifo_head + fifo_n - 2u) % (uint32_t)PB_RING_CAP] : last_reached;
+        FZ_CHECK(extends_line(a, fifo[tail], wp->q_deg), "pb_push: a waypoint off the line absorbed");
+        for (int j = 0; j < PB_JOINTS; j++) {
+            fifo[tail][j] = wp->q_deg[j];
+            last_pushed[j] = wp->q_deg[j];
+        }
+        return;
+    }
+    FZ_CHECK(held(&pl) == held(&before) + 1u, "pb_push: count %u after %u", held(&pl), held(&before));
     const uint32_t k = (fifo_head + fifo_n) % (uint32_t)PB_RING_CAP;
     for (int j = 0; j < PB_JOINTS; j++) {
         fifo[k][j] = wp->q_deg[j];
@@ -284,6 +324,7 @@ static int do_tick(void)
         for (int j = 0; j < PB_JOINTS; j++) {
             const double e = fabs((double)sp.q_deg[j] - (double)fifo[fifo_head][j]);
             FZ_CHECK(e <= TOL_WP, "tick %u joint %d: waypoint missed by %.3g", sp.tick, j + 1, e);
+            last_reached[j] = fifo[fifo_head][j];
         }
         fifo_head = (fifo_head + 1u) % (uint32_t)PB_RING_CAP;
         fifo_n--;

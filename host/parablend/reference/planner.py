@@ -207,7 +207,7 @@ def _refit(laws, cfg, sg, us, ue, dist, cap, n, sync, solve_bias, what):
     while one fails. Returns ``(n, profiles)`` (signed)."""
     N = len(laws)
     dt = cfg.dt
-    for _attempt in range(MAX_REFIT_ATTEMPTS):
+    for attempt in range(MAX_REFIT_ATTEMPTS):
         if n > SEGMENT_TICKS_MAX:
             raise ValueError(f"{what}: more than 2^31 ticks ({n})")
         dur = n * dt
@@ -221,6 +221,10 @@ def _refit(laws, cfg, sg, us, ue, dist, cap, n, sync, solve_bias, what):
                 uej = no_dip_speed(laws[j], float(us[j]), uej, float(dist[j]), dur)
             prof = _fit_joint(laws[j], float(us[j]), uej,
                               float(dist[j]), dur, float(cap[j]), solve_bias)
+            if prof is None and uej < float(ue[j]) and attempt == MAX_REFIT_ATTEMPTS - 1:
+                # R4' gives way on the last attempt (a dip forced by the target)
+                prof = _fit_joint(laws[j], float(us[j]), float(ue[j]),
+                                  float(dist[j]), dur, float(cap[j]), solve_bias)
             if prof is None:
                 break
             if sync:                                   # R6
