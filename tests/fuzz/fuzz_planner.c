@@ -170,22 +170,25 @@ static void do_init(fz_in_t *in, int new_cfg, int raw_q)
 
 /* A waypoint a leg absorbed (planner.h R7, leg.h L1) must extend the line
  * from the waypoint before the pending last one (a) through that last one
- * (b): x - a = t (b - a) with t > 1, every coordinate within a tolerance
- * far looser than the core's own test. Checked here on its own terms, not
- * with pb_leg_extends. */
+ * (b): it goes on beyond b ((x - b).(b - a) > 0, computed as such: a step
+ * of 3e-11 deg after one of 0.47 gives t = 1 + 4e-21, which rounds to 1)
+ * and x - a = t (b - a) in every coordinate within a tolerance far looser
+ * than the core's own test. Checked here on its own terms, not with
+ * pb_leg_extends. */
 static int extends_line(const pb_real_t *a, const pb_real_t *b, const pb_real_t *x)
 {
-    double ab = 0.0, ax = 0.0, scale = 1.0;
+    double ab = 0.0, ax = 0.0, bx = 0.0, scale = 1.0;
     for (int j = 0; j < PB_JOINTS; j++) {
         ab += ((double)b[j] - (double)a[j]) * ((double)b[j] - (double)a[j]);
         ax += ((double)x[j] - (double)a[j]) * ((double)b[j] - (double)a[j]);
+        bx += ((double)x[j] - (double)b[j]) * ((double)b[j] - (double)a[j]);
         scale = fmax(scale, fmax(fabs((double)a[j]), fabs((double)x[j])));
     }
     if (!(ab > 0.0)) {
         return 0;
     }
     const double t = ax / ab;
-    int ok = t > 1.0;
+    int ok = bx > 0.0;
     for (int j = 0; j < PB_JOINTS; j++) {
         const double off = (double)x[j] - (double)a[j] - t * ((double)b[j] - (double)a[j]);
         ok = ok && fabs(off) <= 1e-4 * scale;
